@@ -1,0 +1,46 @@
+cmake_minimum_required(VERSION 3.22)
+project(pendulum LANGUAGES CXX VERSION 0.1.0)
+
+# Heavy parts sit behind options, so the Python package never needs libtorch.
+option(PENDULUM_BUILD_TESTS "Build the Catch2 tests (ctest)" ON)
+option(PENDULUM_BUILD_BENCHMARKS "Build the C++ benchmarks" ON)
+option(PENDULUM_BUILD_PYTHON "Build the pybind11 module pendulum_core._core" OFF)
+option(PENDULUM_BUILD_TRAINER "Build the libtorch DDPG trainer (needs torch in the venv)" OFF)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+
+# The header-only core: Eigen only.
+add_library(pendulum INTERFACE)
+add_library(pendulum::pendulum ALIAS pendulum)
+target_include_directories(pendulum INTERFACE
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+target_link_libraries(pendulum INTERFACE Eigen3::Eigen)
+target_compile_features(pendulum INTERFACE cxx_std_17)
+# sin/log/sqrt need not set errno: lets the compiler inline sqrt in the step.
+target_compile_options(pendulum INTERFACE $<$<CXX_COMPILER_ID:GNU,Clang>:-fno-math-errno>)
+
+if(PENDULUM_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests/cpp)
+endif()
+
+if(PENDULUM_BUILD_BENCHMARKS)
+  add_executable(bench_env tools/bench/bench_env.cpp)
+  target_link_libraries(bench_env PRIVATE pendulum)
+endif()
+
+if(PENDULUM_BUILD_PYTHON)
+  add_subdirectory(bindings)
+endif()
+
+if(PENDULUM_BUILD_TRAINER)
+  add_subdirectory(src)
+endif()

@@ -1,0 +1,9 @@
+# pybind11 from the venv (scikit-build-core passes its CMake dir through pybind11's own
+# entry point), else from Debian's pybind11-dev.
+set(PYBIND11_FINDPYTHON ON)
+find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
+find_package(pybind11 CONFIG REQUIRED)
+
+pybind11_add_module(_core module.cpp)
+target_link_libraries(_core PRIVATE pendulum)
+install(TARGETS _core LIBRARY DESTINATION pendulum_core)

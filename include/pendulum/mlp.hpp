@@ -1,0 +1,149 @@
+// Policy inference without libtorch: a dense MLP forward pass in Eigen.
+//   x_0 = (obs - input_offset) .* input_scale
+//   x_{j+1} = act_j(LN_j(W_j x_j + b_j))        (LN_j optional layer norm)
+//   action = output_scale .* x_L
+// This is the in-memory form of a trained actor; the trainer writes its weights in a
+// file that fills it.
+#pragma once
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace pendulum {
+
+enum class Activation { identity, relu, tanh, elu, leaky_relu, sigmoid };
+
+inline Activation activation_from_name(const std::string& name) {
+  if (name == "identity" || name == "linear" || name == "none") return Activation::identity;
+  if (name == "relu") return Activation::relu;
+  if (name == "tanh") return Activation::tanh;
+  if (name == "elu") return Activation::elu;
+  if (name == "leaky_relu") return Activation::leaky_relu;
+  if (name == "sigmoid") return Activation::sigmoid;
+  throw std::invalid_argument("unknown activation '" + name +
+                              "' (known: identity, relu, tanh, elu, leaky_relu, sigmoid)");
+}
+
+inline const char* activation_name(Activation a) {
+  switch (a) {
+    case Activation::identity: return "identity";
+    case Activation::relu: return "relu";
+    case Activation::tanh: return "tanh";
+    case Activation::elu: return "elu";
+    case Activation::leaky_relu: return "leaky_relu";
+    case Activation::sigmoid: return "sigmoid";
+  }
+  return "?";
+}
+
+struct DenseLayer {
+  Eigen::MatrixXd weight;  // [out, in], as torch.nn.Linear stores it
+  Eigen::VectorXd bias;    // [out]
+  Activation activation = Activation::identity;
+  // Optional layer norm between the affine map and the activation (empty = off).
+  Eigen::VectorXd norm_gain;  // [out]
+  Eigen::VectorXd norm_bias;  // [out]
+  double norm_eps = 1e-5;
+  double leaky_slope = 0.01;  // negative slope of leaky_relu
+
+  bool has_norm() const { return norm_gain.size() > 0; }
+};
+
+class Mlp {
+ public:
+  Mlp() = default;
+  Mlp(std::vector<DenseLayer> layers, Eigen::VectorXd input_offset = {}, Eigen::VectorXd input_scale = {},
+      Eigen::VectorXd output_scale = {})
+      : layers_(std::move(layers)),
+        input_offset_(std::move(input_offset)),
+        input_scale_(std::move(input_scale)),
+        output_scale_(std::move(output_scale)) {
+    check();
+  }
+
+  int input_dim() const { return static_cast<int>(layers_.front().weight.cols()); }
+  int output_dim() const { return static_cast<int>(layers_.back().weight.rows()); }
+  const std::vector<DenseLayer>& layers() const { return layers_; }
+  const Eigen::VectorXd& input_offset() const { return input_offset_; }
+  const Eigen::VectorXd& input_scale() const { return input_scale_; }
+  const Eigen::VectorXd& output_scale() const { return output_scale_; }
+
+  // obs: [input_dim]; writes [output_dim] into out.
+  void forward(const double* obs, double* out) const {
+    x_ = Eigen::Map<const Eigen::VectorXd>(obs, input_dim());
+    if (input_offset_.size()) x_ -= input_offset_;
+    if (input_scale_.size()) x_.array() *= input_scale_.array();
+    for (const auto& layer : layers_) {
+      y_.noalias() = layer.weight * x_;
+      y_ += layer.bias;
+      if (layer.has_norm()) {
+        const double mean = y_.mean();
+        const double var = (y_.array() - mean).square().mean();
+        y_ = ((y_.array() - mean) / std::sqrt(var + layer.norm_eps)) * layer.norm_gain.array() +
+             layer.norm_bias.array();
+      }
+      apply(layer, y_);
+      x_.swap(y_);
+    }
+    if (output_scale_.size()) x_.array() *= output_scale_.array();
+    Eigen::Map<Eigen::VectorXd>(out, output_dim()) = x_;
+  }
+
+  double forward_scalar(const double* obs) const {
+    double a;
+    forward(obs, &a);
+    return a;
+  }
+
+ private:
+  static void apply(const DenseLayer& layer, Eigen::VectorXd& v) {
+    switch (layer.activation) {
+      case Activation::identity: break;
+      case Activation::relu: v = v.cwiseMax(0.0); break;
+      case Activation::tanh: v = v.array().tanh(); break;
+      case Activation::elu: v = (v.array() > 0).select(v.array(), v.array().exp() - 1.0); break;
+      case Activation::leaky_relu: v = (v.array() > 0).select(v.array(), layer.leaky_slope * v.array()); break;
+      case Activation::sigmoid: v = 1.0 / (1.0 + (-v.array()).exp()); break;
+    }
+  }
+
+  void check() const {
+    if (layers_.empty()) throw std::invalid_argument("an MLP needs at least one layer");
+    for (std::size_t j = 0; j < layers_.size(); ++j) {
+      const auto& L = layers_[j];
+      const std::string where = "layer " + std::to_string(j) + ": ";
+      if (L.weight.rows() < 1 || L.weight.cols() < 1) throw std::invalid_argument(where + "empty weight matrix");
+      if (L.bias.size() != L.weight.rows()) {
+        throw std::invalid_argument(where + "bias has " + std::to_string(L.bias.size()) + " entries, weight has " +
+                                    std::to_string(L.weight.rows()) + " rows");
+      }
+      if (j > 0 && L.weight.cols() != layers_[j - 1].weight.rows()) {
+        throw std::invalid_argument(where + "takes " + std::to_string(L.weight.cols()) +
+                                    " inputs but the previous layer gives " +
+                                    std::to_string(layers_[j - 1].weight.rows()));
+      }
+      if (L.has_norm() && (L.norm_gain.size() != L.weight.rows() || L.norm_bias.size() != L.weight.rows())) {
+        throw std::invalid_argument(where + "layer-norm gain and bias must have one entry per output");
+      }
+      if (!L.weight.allFinite() || !L.bias.allFinite()) throw std::invalid_argument(where + "non-finite weights");
+    }
+    auto check_vec = [&](const Eigen::VectorXd& v, long n, const char* name) {
+      if (v.size() && v.size() != n) {
+        throw std::invalid_argument(std::string(name) + " has " + std::to_string(v.size()) + " entries, expected " +
+                                    std::to_string(n));
+      }
+    };
+    check_vec(input_offset_, input_dim(), "input_offset");
+    check_vec(input_scale_, input_dim(), "input_scale");
+    check_vec(output_scale_, output_dim(), "output_scale");
+  }
+
+  std::vector<DenseLayer> layers_;
+  Eigen::VectorXd input_offset_, input_scale_, output_scale_;
+  mutable Eigen::VectorXd x_, y_;  // workspace: forward() allocates only on first use
+};
+
+}  // namespace pendulum

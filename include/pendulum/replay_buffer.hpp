@@ -1,0 +1,149 @@
+// Uniform experience replay (thesis section 3.2): a fixed-capacity ring of transitions
+// whose sampled mini-batches are contiguous row-major float arrays, ready to wrap as tensors.
+#pragma once
+
+#include <algorithm>
+#include <cstddef>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "pendulum/rng.hpp"
+
+namespace pendulum {
+
+// A mini-batch. Row-major shapes: obs, next_obs [size, obs_dim]; action [size, action_dim];
+// reward, terminated, truncated, discount, weight [size]; index [size].
+struct TransitionBatch {
+  std::size_t size = 0;
+  std::vector<float> obs, action, reward, next_obs;
+  std::vector<float> terminated;  // 1 where the episode ended by failure: no bootstrap
+  std::vector<float> truncated;   // 1 where it ended by the time limit: still bootstrapped
+  std::vector<float> discount;    // factor on the bootstrapped value, gamma^n for an n-step return
+  std::vector<float> weight;      // importance-sampling weight (1 for uniform replay)
+  std::vector<std::int64_t> index;  // storage slots, to update priorities after replay
+
+  void resize(std::size_t n, int obs_dim, int action_dim) {
+    size = n;
+    obs.resize(n * obs_dim);
+    next_obs.resize(n * obs_dim);
+    action.resize(n * action_dim);
+    reward.resize(n);
+    terminated.resize(n);
+    truncated.resize(n);
+    discount.resize(n);
+    weight.resize(n);
+    index.resize(n);
+  }
+};
+
+// The ring storage shared by the uniform and the prioritized buffer.
+class TransitionStorage {
+ public:
+  TransitionStorage(std::size_t capacity, int obs_dim, int action_dim)
+      : capacity_(capacity), obs_dim_(obs_dim), action_dim_(action_dim) {
+    if (capacity == 0) throw std::invalid_argument("replay capacity must be >= 1");
+    if (obs_dim < 1 || action_dim < 1) throw std::invalid_argument("obs_dim and action_dim must be >= 1");
+    obs_.resize(capacity * obs_dim);
+    next_obs_.resize(capacity * obs_dim);
+    action_.resize(capacity * action_dim);
+    reward_.resize(capacity);
+    terminated_.resize(capacity);
+    truncated_.resize(capacity);
+    discount_.resize(capacity);
+  }
+
+  std::size_t capacity() const { return capacity_; }
+  std::size_t size() const { return size_; }
+  std::size_t position() const { return position_; }  // slot the next add writes
+  int obs_dim() const { return obs_dim_; }
+  int action_dim() const { return action_dim_; }
+
+  // Stores one transition and returns its slot; overwrites the oldest when full.
+  std::size_t add(const float* obs, const float* action, float reward, const float* next_obs, bool terminated,
+                  bool truncated, float discount) {
+    const std::size_t slot = position_;
+    std::copy_n(obs, obs_dim_, obs_.begin() + slot * obs_dim_);
+    std::copy_n(next_obs, obs_dim_, next_obs_.begin() + slot * obs_dim_);
+    std::copy_n(action, action_dim_, action_.begin() + slot * action_dim_);
+    reward_[slot] = reward;
+    terminated_[slot] = terminated ? 1.0f : 0.0f;
+    truncated_[slot] = truncated ? 1.0f : 0.0f;
+    discount_[slot] = discount;
+    position_ = (position_ + 1) % capacity_;
+    size_ = std::min(size_ + 1, capacity_);
+    return slot;
+  }
+
+  // Copies the transitions at batch.index[0..n) into the batch's arrays.
+  void gather(TransitionBatch& batch) const {
+    for (std::size_t j = 0; j < batch.size; ++j) {
+      const auto i = static_cast<std::size_t>(batch.index[j]);
+      std::copy_n(obs_.begin() + i * obs_dim_, obs_dim_, batch.obs.begin() + j * obs_dim_);
+      std::copy_n(next_obs_.begin() + i * obs_dim_, obs_dim_, batch.next_obs.begin() + j * obs_dim_);
+      std::copy_n(action_.begin() + i * action_dim_, action_dim_, batch.action.begin() + j * action_dim_);
+      batch.reward[j] = reward_[i];
+      batch.terminated[j] = terminated_[i];
+      batch.truncated[j] = truncated_[i];
+      batch.discount[j] = discount_[i];
+    }
+  }
+
+  void check_batch(std::size_t batch_size) const {
+    if (batch_size == 0) throw std::invalid_argument("batch size must be >= 1");
+    if (batch_size > size_) {
+      throw std::invalid_argument("batch size " + std::to_string(batch_size) + " exceeds the " +
+                                  std::to_string(size_) + " transitions stored");
+    }
+  }
+
+  // Raw columns, for checkpoints. Restoring sets every column and the two counters.
+  std::vector<float>& obs() { return obs_; }
+  std::vector<float>& next_obs() { return next_obs_; }
+  std::vector<float>& action() { return action_; }
+  std::vector<float>& reward() { return reward_; }
+  std::vector<float>& terminated() { return terminated_; }
+  std::vector<float>& truncated() { return truncated_; }
+  std::vector<float>& discount() { return discount_; }
+  void set_counters(std::size_t size, std::size_t position) {
+    if (size > capacity_ || position >= capacity_) throw std::invalid_argument("replay counters out of range");
+    size_ = size;
+    position_ = position;
+  }
+
+ private:
+  std::size_t capacity_;
+  int obs_dim_, action_dim_;
+  std::size_t size_ = 0, position_ = 0;
+  std::vector<float> obs_, next_obs_, action_, reward_, terminated_, truncated_, discount_;
+};
+
+// Uniform sampling with replacement.
+class ReplayBuffer {
+ public:
+  ReplayBuffer(std::size_t capacity, int obs_dim, int action_dim) : storage_(capacity, obs_dim, action_dim) {}
+
+  TransitionStorage& storage() { return storage_; }
+  const TransitionStorage& storage() const { return storage_; }
+  std::size_t size() const { return storage_.size(); }
+  std::size_t capacity() const { return storage_.capacity(); }
+
+  std::size_t add(const float* obs, const float* action, float reward, const float* next_obs, bool terminated,
+                  bool truncated, float discount) {
+    return storage_.add(obs, action, reward, next_obs, terminated, truncated, discount);
+  }
+
+  void sample(std::size_t batch_size, Rng& rng, TransitionBatch& batch) const {
+    storage_.check_batch(batch_size);
+    batch.resize(batch_size, storage_.obs_dim(), storage_.action_dim());
+    for (std::size_t j = 0; j < batch_size; ++j) batch.index[j] = static_cast<std::int64_t>(rng.below(storage_.size()));
+    std::fill(batch.weight.begin(), batch.weight.end(), 1.0f);
+    storage_.gather(batch);
+  }
+
+ private:
+  TransitionStorage storage_;
+};
+
+}  // namespace pendulum

@@ -1,0 +1,35 @@
+"""Inverted-pendulum model of human quiet standing: environments, replay buffers,
+policy inference and closed-loop simulation (compiled core), plus sway analysis."""
+
+from ._core import (
+    BatchEnvironment,
+    Environment,
+    Mlp,
+    Params,
+    PrioritizedReplayBuffer,
+    ReplayBuffer,
+    State,
+    annealed_beta,
+)
+from .params import make_params, params_from_dict, params_to_dict, param_names
+from .simulation import LinearPolicy, Trajectory, pd_reference, simulate
+
+__all__ = [
+    "BatchEnvironment",
+    "Environment",
+    "LinearPolicy",
+    "Mlp",
+    "Params",
+    "PrioritizedReplayBuffer",
+    "ReplayBuffer",
+    "State",
+    "Trajectory",
+    "annealed_beta",
+    "make_params",
+    "param_names",
+    "params_from_dict",
+    "params_to_dict",
+    "pd_reference",
+    "simulate",
+]
+__version__ = "0.1.0"
