@@ -20,7 +20,13 @@ namespace {
 using DoubleArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
 using FloatArray = py::array_t<float, py::array::c_style | py::array::forcecast>;
 
-py::array_t<double> to_numpy(const std::vector<double>& v) { return py::array_t<double>(v.size(), v.data()); }
+
+// Hands a vector's buffer to numpy without copying it.
+py::array_t<double> into_numpy(std::vector<double>&& v) {
+  auto* owned = new std::vector<double>(std::move(v));
+  py::capsule release(owned, [](void* ptr) { delete static_cast<std::vector<double>*>(ptr); });
+  return py::array_t<double>(owned->size(), owned->data(), release);
+}
 
 // A 1-D float64 view of `a` with exactly n entries, all finite; ValueError naming `what` otherwise.
 DoubleArray checked_vector(py::handle a, py::ssize_t n, const char* what, bool allow_column = false) {
@@ -67,17 +73,17 @@ py::dict step_info(const StepOutcome& r) {
   return info;
 }
 
-py::dict trajectory_dict(const Trajectory& tr) {
+py::dict trajectory_dict(Trajectory&& tr) {
   py::dict d;
-  d["t"] = to_numpy(tr.t);
-  d["theta"] = to_numpy(tr.theta);
-  d["omega"] = to_numpy(tr.omega);
-  d["action"] = to_numpy(tr.action);
-  d["tau_nc"] = to_numpy(tr.tau_nc);
-  d["tau"] = to_numpy(tr.tau);
-  d["cop"] = to_numpy(tr.cop);
-  d["com"] = to_numpy(tr.com);
-  d["reward"] = to_numpy(tr.reward);
+  d["t"] = into_numpy(std::move(tr.t));
+  d["theta"] = into_numpy(std::move(tr.theta));
+  d["omega"] = into_numpy(std::move(tr.omega));
+  d["action"] = into_numpy(std::move(tr.action));
+  d["tau_nc"] = into_numpy(std::move(tr.tau_nc));
+  d["tau"] = into_numpy(std::move(tr.tau));
+  d["cop"] = into_numpy(std::move(tr.cop));
+  d["com"] = into_numpy(std::move(tr.com));
+  d["reward"] = into_numpy(std::move(tr.reward));
   d["terminated"] = tr.terminated;
   return d;
 }
@@ -106,7 +112,7 @@ py::dict run_simulation(const Params& p, Policy&& policy, int n_steps, std::uint
     py::gil_scoped_release release;
     tr = simulate(model, policy, n_steps, initial, rng, xi_ptr, stop_on_fall);
   }
-  return trajectory_dict(tr);
+  return trajectory_dict(std::move(tr));
 }
 
 // A buffer together with the stream its samples are drawn from.

@@ -26,8 +26,8 @@ struct Trajectory {
   State final_state;           // state after the last row
 
   std::size_t size() const { return t.size(); }
-  void reserve(std::size_t n) {
-    for (auto* v : {&t, &theta, &omega, &action, &tau_nc, &tau, &cop, &com, &reward}) v->reserve(n);
+  void resize(std::size_t n) {
+    for (auto* v : {&t, &theta, &omega, &action, &tau_nc, &tau, &cop, &com, &reward}) v->resize(n);
   }
 };
 
@@ -38,28 +38,31 @@ Trajectory simulate(const Model& model, Policy&& policy, int n_steps, State init
                     const double* xi = nullptr, bool stop_on_fall = true) {
   if (n_steps < 0) throw std::invalid_argument("n_steps must be >= 0, got " + std::to_string(n_steps));
   Trajectory traj;
-  traj.reserve(static_cast<std::size_t>(n_steps));
+  traj.resize(static_cast<std::size_t>(n_steps));
   State s = initial;
   double obs[3];
   const double dt = model.params().dt;
+  std::size_t rows = 0;
   for (int k = 0; k < n_steps; ++k) {
     model.observe(s, obs);
     const double a = policy(static_cast<const double*>(obs), k);
-    traj.t.push_back(k * dt);
-    traj.theta.push_back(s.theta);
-    traj.omega.push_back(s.omega);
-    traj.action.push_back(a);
+    traj.t[k] = k * dt;
+    traj.theta[k] = s.theta;
+    traj.omega[k] = s.omega;
+    traj.action[k] = a;
     const StepOutcome r = model.step(s, a, xi ? xi[k] : rng.normal());
-    traj.tau_nc.push_back(r.tau_nc);
-    traj.tau.push_back(r.tau);
-    traj.cop.push_back(r.cop);
-    traj.com.push_back(r.com);
-    traj.reward.push_back(r.reward);
+    traj.tau_nc[k] = r.tau_nc;
+    traj.tau[k] = r.tau;
+    traj.cop[k] = r.cop;
+    traj.com[k] = r.com;
+    traj.reward[k] = r.reward;
+    rows = static_cast<std::size_t>(k) + 1;
     if (r.terminated) {
       traj.terminated = true;
       if (stop_on_fall) break;
     }
   }
+  traj.resize(rows);
   traj.final_state = s;
   return traj;
 }

@@ -1,0 +1,136 @@
+#!/usr/bin/env python3
+"""Environment throughput from Python, side by side with a plain-Python implementation
+of the same model (shared/spec/model.md), all driven by the PD reference controller.
+
+Usage: python tools/bench_env.py [--seconds 2] [--num-envs 1024] [--json out.json]"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import platform
+import random
+import time
+
+import numpy as np
+
+import pendulum_core as pc
+
+
+class PurePythonStance:
+    """The spec's environment in plain Python: what a user would write without the core."""
+
+    def __init__(self, p: pc.Params, seed: int = 0):
+        self.p = p
+        self.rng = random.Random(seed)
+        self.inertia = p.effective_inertia
+        self.theta = self.omega = self.tau = 0.0
+        self.steps = 0
+
+    def reset(self):
+        p = self.p
+        self.theta = self.rng.uniform(-p.theta0_max, p.theta0_max)
+        self.omega = self.rng.uniform(-p.omega0_max, p.omega0_max)
+        self.tau, self.steps = 0.0, 0
+        return (self.theta, self.omega)
+
+    def _acc(self, th, om, tau):
+        p = self.p
+        return (tau + p.mass * p.gravity * p.length * math.sin(th) - p.damping * om - p.stiffness * th) / self.inertia
+
+    def step(self, action):
+        p = self.p
+        a = max(-1.0, min(1.0, action))
+        th, om = self.theta, self.omega
+        reward = -(p.w_theta * th * th + p.w_omega * om * om + p.w_tau * a * a)
+        tau_nc = p.tau_max * a
+        tau = p.filter_factor * (tau_nc + p.noise_amplitude * self.rng.gauss(0.0, 1.0)) + (1 - p.filter_factor) * self.tau
+        cop = -(tau - p.damping * om - p.stiffness * th) / (p.mass * p.gravity)
+        dt, h = p.dt, 0.5 * p.dt
+        k1t, k1w = om, self._acc(th, om, tau)
+        k2t, k2w = om + h * k1w, self._acc(th + h * k1t, om + h * k1w, tau)
+        k3t, k3w = om + h * k2w, self._acc(th + h * k2t, om + h * k2w, tau)
+        k4t, k4w = om + dt * k3w, self._acc(th + dt * k3t, om + dt * k3w, tau)
+        self.theta = th + dt / 6 * (k1t + 2 * k2t + 2 * k3t + k4t)
+        self.omega = om + dt / 6 * (k1w + 2 * k2w + 2 * k3w + k4w)
+        self.tau = tau
+        self.steps += 1
+        terminated = abs(self.theta) > p.theta_max
+        truncated = self.steps >= p.max_steps
+        return (self.theta, self.omega), reward, terminated, truncated, {"cop": cop}
+
+
+def rate(fn, seconds: float) -> float:
+    """Steps per second of fn(), which runs a chunk and returns its step count; best of 3."""
+    best = 0.0
+    for _ in range(3):
+        steps, t0 = 0, time.perf_counter()
+        while time.perf_counter() - t0 < seconds / 3:
+            steps += fn()
+        best = max(best, steps / (time.perf_counter() - t0))
+    return best
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seconds", type=float, default=3.0, help="time per case, s")
+    ap.add_argument("--num-envs", type=int, default=1024)
+    ap.add_argument("--json", help="also write the figures here")
+    args = ap.parse_args()
+
+    p = pc.make_params(max_steps=10**9)
+    pd = pc.pd_reference(p)
+    kp, kd, tmax = pd.kp / p.tau_max, pd.kd / p.tau_max, p.tau_max
+
+    py_env = PurePythonStance(p)
+    obs = py_env.reset()
+
+    def pure_python():
+        nonlocal obs
+        for _ in range(1000):
+            obs = py_env.step(-kp * obs[0] - kd * obs[1])[0]
+        return 1000
+
+    core_env = pc.Environment(p, seed=0)
+    cobs = core_env.observation()
+
+    def core_single():
+        nonlocal cobs
+        for _ in range(1000):
+            cobs = core_env.step(-kp * cobs[0] - kd * cobs[1])[0]
+        return 1000
+
+    batch = pc.BatchEnvironment(p, num_envs=args.num_envs, seed=0)
+    bobs = batch.observation()
+
+    def core_batched():
+        nonlocal bobs
+        for _ in range(20):
+            bobs = batch.step(-kp * bobs[:, 0] - kd * bobs[:, 1])[0]
+        return 20 * args.num_envs
+
+    def core_simulate():  # 60 s runs, the length the sway analysis uses
+        n = 6000
+        for seed in range(20):
+            pc.simulate(p, policy=pd, n_steps=n, seed=seed, stop_on_fall=False)
+        return 20 * n
+
+    results = {
+        "pure_python_env": rate(pure_python, args.seconds),
+        "core_env_from_python": rate(core_single, args.seconds),
+        f"core_batched_{args.num_envs}": rate(core_batched, args.seconds),
+        "core_simulate_60s_runs": rate(core_simulate, args.seconds),
+    }
+    base = results["pure_python_env"]
+    print(f"machine: {platform.processor() or platform.machine()}, python {platform.python_version()}, 1 thread")
+    print(f"{'case':32s} {'steps/s':>14s} {'vs pure Python':>15s}")
+    for name, r in results.items():
+        print(f"{name:32s} {r:14,.0f} {r / base:14.1f}x")
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(results, f, indent=2)
+
+
+if __name__ == "__main__":
+    main()

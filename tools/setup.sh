@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# Idempotent setup on a fresh Debian machine: system packages, the project's venv (.venv),
+# the Python package pendulum_core (editable) and the CMake build tree (build/).
+#   PENDULUM_TRAINER=0 tools/setup.sh   skips libtorch and the trainer
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+log() { printf '[setup] %s\n' "$*" >&2; }
+
+# --- Debian packages --------------------------------------------------------------------
+packages=(cmake ninja-build g++ libeigen3-dev catch2 nlohmann-json3-dev)
+missing=()
+for pkg in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")
+done
+if ((${#missing[@]})); then
+  log "installing Debian packages: ${missing[*]}"
+  sudo=""
+  [ "$(id -u)" -ne 0 ] && sudo="sudo"
+  $sudo apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq "${missing[@]}" >/dev/null
+fi
+
+# --- Python venv and package ------------------------------------------------------------
+python=${PYTHON:-python3}
+if [ ! -x .venv/bin/python ]; then
+  log "creating .venv with $($python --version)"
+  $python -m venv .venv
+fi
+pip() { .venv/bin/python -m pip --disable-pip-version-check -q "$@"; }
+stamp=.venv/.pendulum-deps
+deps_hash=$(cat pyproject.toml tools/setup.sh | sha256sum | cut -c1-16)
+if [ "$(cat "$stamp" 2>/dev/null)" != "$deps_hash" ]; then
+  log "installing Python dependencies into .venv"
+  pip install --upgrade pip
+  pip install "scikit-build-core>=0.10" "pybind11>=2.10" numpy scipy gymnasium matplotlib imageio pytest
+  echo "$deps_hash" > "$stamp"
+fi
+log "building pendulum_core (editable)"
+pip install --no-build-isolation -e ".[test]"
+
+# --- C++ build tree ---------------------------------------------------------------------
+log "configuring and building build/"
+cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release \
+  -DPENDULUM_BUILD_TESTS=ON -DPENDULUM_BUILD_BENCHMARKS=ON >/dev/null
+cmake --build build
