@@ -27,6 +27,10 @@ target_compile_features(pendulum INTERFACE cxx_std_17)
 # sin/log/sqrt need not set errno: lets the compiler inline sqrt in the step.
 target_compile_options(pendulum INTERFACE $<$<CXX_COMPILER_ID:GNU,Clang>:-fno-math-errno>)
 
+if(PENDULUM_BUILD_TRAINER)
+  add_subdirectory(src)
+endif()
+
 if(PENDULUM_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests/cpp)
@@ -39,8 +43,4 @@ endif()
 
 if(PENDULUM_BUILD_PYTHON)
   add_subdirectory(bindings)
-endif()
-
-if(PENDULUM_BUILD_TRAINER)
-  add_subdirectory(src)
 endif()

@@ -399,15 +399,17 @@ PYBIND11_MODULE(_core, m) {
   // ---- MLP inference ----------------------------------------------------------------
   py::class_<Mlp>(m, "Mlp", "Dense MLP forward pass in Eigen (float64), for trained actors.")
       .def(py::init([](py::list layers, std::optional<Eigen::VectorXd> input_offset,
-                       std::optional<Eigen::VectorXd> input_scale, std::optional<Eigen::VectorXd> output_scale) {
+                       std::optional<Eigen::VectorXd> input_scale, std::optional<Eigen::VectorXd> output_scale,
+                       bool odd) {
              return Mlp(layers_from_python(layers), input_offset.value_or(Eigen::VectorXd()),
-                        input_scale.value_or(Eigen::VectorXd()), output_scale.value_or(Eigen::VectorXd()));
+                        input_scale.value_or(Eigen::VectorXd()), output_scale.value_or(Eigen::VectorXd()), odd);
            }),
            py::arg("layers"), py::arg("input_offset") = py::none(), py::arg("input_scale") = py::none(),
-           py::arg("output_scale") = py::none(),
+           py::arg("output_scale") = py::none(), py::arg("odd") = false,
            "layers: list of dicts {weight (out, in), bias (out,), activation, [norm_gain, norm_bias, norm_eps]}.")
       .def_property_readonly("input_dim", &Mlp::input_dim)
       .def_property_readonly("output_dim", &Mlp::output_dim)
+      .def_property_readonly("odd", &Mlp::odd, "True when forward(x) = (f(x) - f(-x)) / 2")
       .def_property_readonly("activations", [](const Mlp& net) {
         std::vector<std::string> names;
         for (const auto& L : net.layers()) names.emplace_back(activation_name(L.activation));
@@ -429,6 +431,9 @@ PYBIND11_MODULE(_core, m) {
              return out;
            },
            py::arg("x"));
+
+  m.def("load_mlp", &load_mlp, py::arg("path"), "Read an actor file (format: include/pendulum/mlp_file.hpp).");
+  m.def("save_mlp", &save_mlp, py::arg("path"), py::arg("mlp"), "Write an actor file atomically.");
 
   // ---- Closed-loop simulation -------------------------------------------------------
   const char* sim_doc =

@@ -36,11 +36,26 @@ if [ "$(cat "$stamp" 2>/dev/null)" != "$deps_hash" ]; then
   pip install "scikit-build-core>=0.10" "pybind11>=2.10" numpy scipy gymnasium matplotlib imageio pytest
   echo "$deps_hash" > "$stamp"
 fi
+trainer=${PENDULUM_TRAINER:-1}
+if [ "$trainer" = 1 ]; then
+  # libtorch for the trainer comes from PyPI's torch wheel. On Linux that wheel is a CUDA
+  # build; the trainer needs only its CPU library, which loads with the small CUDA runtime
+  # and CUPTI wheels. The large CUDA libraries (cuBLAS, cuDNN, ...) are left out.
+  torch_stamp=.venv/.pendulum-torch
+  if [ "$(cat "$torch_stamp" 2>/dev/null)" != "torch-2.15.0" ]; then
+    log "installing libtorch (torch 2.15.0 wheel, CPU libraries only) into .venv"
+    pip install --no-deps "torch==2.15.0"
+    pip install "cuda-toolkit[cudart,cupti]==13.2.2"
+    echo "torch-2.15.0" > "$torch_stamp"
+  fi
+fi
+
 log "building pendulum_core (editable)"
 pip install --no-build-isolation -e ".[test]"
 
 # --- C++ build tree ---------------------------------------------------------------------
 log "configuring and building build/"
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release \
-  -DPENDULUM_BUILD_TESTS=ON -DPENDULUM_BUILD_BENCHMARKS=ON >/dev/null
+  -DPENDULUM_BUILD_TESTS=ON -DPENDULUM_BUILD_BENCHMARKS=ON \
+  -DPENDULUM_BUILD_TRAINER=$([ "$trainer" = 1 ] && echo ON || echo OFF) >/dev/null
 cmake --build build

@@ -2,6 +2,9 @@
 //   x_0 = (obs - input_offset) .* input_scale
 //   x_{j+1} = act_j(LN_j(W_j x_j + b_j))        (LN_j optional layer norm)
 //   action = output_scale .* x_L
+// An odd MLP evaluates (f(obs) - f(-obs)) / 2 instead of f(obs): it is antisymmetric,
+// pi(-s) = -pi(s), the mirror symmetry of a body that may lean either way (Yu, Turk & Liu
+// 2018, "Learning symmetric and low-energy locomotion", made exact by construction).
 // This is the in-memory form of a trained actor; the trainer writes its weights in a
 // file that fills it.
 #pragma once
@@ -56,11 +59,12 @@ class Mlp {
  public:
   Mlp() = default;
   Mlp(std::vector<DenseLayer> layers, Eigen::VectorXd input_offset = {}, Eigen::VectorXd input_scale = {},
-      Eigen::VectorXd output_scale = {})
+      Eigen::VectorXd output_scale = {}, bool odd = false)
       : layers_(std::move(layers)),
         input_offset_(std::move(input_offset)),
         input_scale_(std::move(input_scale)),
-        output_scale_(std::move(output_scale)) {
+        output_scale_(std::move(output_scale)),
+        odd_(odd) {
     check();
   }
 
@@ -70,23 +74,20 @@ class Mlp {
   const Eigen::VectorXd& input_offset() const { return input_offset_; }
   const Eigen::VectorXd& input_scale() const { return input_scale_; }
   const Eigen::VectorXd& output_scale() const { return output_scale_; }
+  bool odd() const { return odd_; }
 
   // obs: [input_dim]; writes [output_dim] into out.
   void forward(const double* obs, double* out) const {
     x_ = Eigen::Map<const Eigen::VectorXd>(obs, input_dim());
     if (input_offset_.size()) x_ -= input_offset_;
     if (input_scale_.size()) x_.array() *= input_scale_.array();
-    for (const auto& layer : layers_) {
-      y_.noalias() = layer.weight * x_;
-      y_ += layer.bias;
-      if (layer.has_norm()) {
-        const double mean = y_.mean();
-        const double var = (y_.array() - mean).square().mean();
-        y_ = ((y_.array() - mean) / std::sqrt(var + layer.norm_eps)) * layer.norm_gain.array() +
-             layer.norm_bias.array();
-      }
-      apply(layer, y_);
-      x_.swap(y_);
+    if (odd_) {
+      mirror_ = -x_;
+      propagate(x_);
+      propagate(mirror_);
+      x_ = 0.5 * (x_ - mirror_);
+    } else {
+      propagate(x_);
     }
     if (output_scale_.size()) x_.array() *= output_scale_.array();
     Eigen::Map<Eigen::VectorXd>(out, output_dim()) = x_;
@@ -99,6 +100,22 @@ class Mlp {
   }
 
  private:
+  // The layers applied to x in place.
+  void propagate(Eigen::VectorXd& x) const {
+    for (const auto& layer : layers_) {
+      y_.noalias() = layer.weight * x;
+      y_ += layer.bias;
+      if (layer.has_norm()) {
+        const double mean = y_.mean();
+        const double var = (y_.array() - mean).square().mean();
+        y_ = ((y_.array() - mean) / std::sqrt(var + layer.norm_eps)) * layer.norm_gain.array() +
+             layer.norm_bias.array();
+      }
+      apply(layer, y_);
+      x.swap(y_);
+    }
+  }
+
   static void apply(const DenseLayer& layer, Eigen::VectorXd& v) {
     switch (layer.activation) {
       case Activation::identity: break;
@@ -143,7 +160,8 @@ class Mlp {
 
   std::vector<DenseLayer> layers_;
   Eigen::VectorXd input_offset_, input_scale_, output_scale_;
-  mutable Eigen::VectorXd x_, y_;  // workspace: forward() allocates only on first use
+  bool odd_ = false;
+  mutable Eigen::VectorXd x_, y_, mirror_;  // workspace: forward() allocates only on first use
 };
 
 }  // namespace pendulum

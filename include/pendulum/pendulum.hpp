@@ -5,6 +5,8 @@
 #include "pendulum/dynamics.hpp"
 #include "pendulum/environment.hpp"
 #include "pendulum/mlp.hpp"
+#include "pendulum/mlp_file.hpp"
+#include "pendulum/n_step.hpp"
 #include "pendulum/model.hpp"
 #include "pendulum/params.hpp"
 #include "pendulum/policy.hpp"

@@ -13,6 +13,7 @@ from ._core import (
 )
 from .params import make_params, params_from_dict, params_to_dict, param_names
 from .simulation import LinearPolicy, Trajectory, pd_reference, simulate
+from ._core import load_mlp, save_mlp
 
 __all__ = [
     "BatchEnvironment",
@@ -25,7 +26,9 @@ __all__ = [
     "State",
     "Trajectory",
     "annealed_beta",
+    "load_mlp",
     "make_params",
+    "save_mlp",
     "param_names",
     "params_from_dict",
     "params_to_dict",

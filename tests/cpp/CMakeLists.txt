@@ -15,6 +15,26 @@ add_executable(pendulum_tests
   test_sum_tree.cpp
   test_prioritized_replay_buffer.cpp
   test_mlp.cpp
+  test_mlp_file.cpp
+  test_n_step.cpp
   test_simulate.cpp)
 target_link_libraries(pendulum_tests PRIVATE pendulum Catch2::Catch2)
 catch_discover_tests(pendulum_tests)
+
+if(PENDULUM_BUILD_TRAINER)
+  # Config parsing: no torch.
+  add_executable(trainer_config_tests test_main.cpp test_config.cpp)
+  target_link_libraries(trainer_config_tests PRIVATE trainer_config Catch2::Catch2)
+  catch_discover_tests(trainer_config_tests)
+
+  # libtorch against the core's Eigen MLP.
+  add_executable(trainer_torch_tests test_main.cpp test_actor_export.cpp)
+  target_link_libraries(trainer_torch_tests PRIVATE trainer_torch Catch2::Catch2)
+  set_target_properties(trainer_torch_tests PROPERTIES BUILD_RPATH "${PENDULUM_TORCH_RPATH}")
+  catch_discover_tests(trainer_torch_tests)
+
+  # The train executable end to end: smoke run, determinism, kill and resume, bad input.
+  add_test(NAME trainer_cli
+           COMMAND "${PENDULUM_PYTHON}" -m pytest -q -p no:cacheprovider "${PROJECT_SOURCE_DIR}/tests/trainer"
+                   --train "$<TARGET_FILE:train>")
+endif()

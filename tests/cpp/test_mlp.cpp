@@ -84,3 +84,22 @@ TEST_CASE("inconsistent shapes are rejected", "[mlp]") {
   CHECK_THROWS(Mlp(std::vector<DenseLayer>{}));
   CHECK_THROWS_WITH(Mlp({a}, Eigen::VectorXd::Zero(3)), Catch::Contains("input_offset"));
 }
+
+TEST_CASE("an odd MLP is antisymmetric and equals (f(x) - f(-x)) / 2", "[mlp]") {
+  DenseLayer h;
+  h.weight = Eigen::MatrixXd::Random(6, 2);
+  h.bias = Eigen::VectorXd::Random(6);
+  h.activation = Activation::relu;
+  DenseLayer o;
+  o.weight = Eigen::MatrixXd::Random(1, 6);
+  o.bias = Eigen::VectorXd::Random(1);
+  o.activation = Activation::tanh;
+  const Mlp plain({h, o}), odd({h, o}, {}, {}, {}, true);
+  for (double th : {-0.2, 0.0, 0.03, 0.5}) {
+    const double x[2] = {th, 0.7 * th - 0.1}, mx[2] = {-x[0], -x[1]};
+    CHECK(odd.forward_scalar(x) == Approx(0.5 * (plain.forward_scalar(x) - plain.forward_scalar(mx))));
+    CHECK(odd.forward_scalar(mx) == Approx(-odd.forward_scalar(x)));
+  }
+  const double zero[2] = {0.0, 0.0};
+  CHECK(odd.forward_scalar(zero) == 0.0);
+}

@@ -1,0 +1,99 @@
+"""Trained runs from ./build/train: their config, actor, logs, and closed-loop evaluation.
+Needs no torch: the actor file is read by the C++ core (include/pendulum/mlp_file.hpp)."""
+
+from __future__ import annotations
+
+import json
+import pathlib
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import _core
+from .params import params_from_dict
+from .simulation import Trajectory, pd_reference, simulate
+from .sway import sway_measures
+
+
+@dataclass(frozen=True)
+class Run:
+    """A run directory, loaded."""
+
+    path: pathlib.Path
+    config: dict
+    params: _core.Params
+    actor: _core.Mlp
+    episodes: list[dict] = field(repr=False)
+    evals: list[dict] = field(repr=False)
+    reference: dict | None = None  # the PD reference evaluation the trainer logged
+
+
+def load_run(run_dir, actor: str = "last") -> Run:
+    """Load RUN_DIR's config.json, actor_<actor>.txt ('last' or 'best') and log.jsonl."""
+    path = pathlib.Path(run_dir)
+    if not path.is_dir():
+        raise FileNotFoundError(f"run directory {path} does not exist")
+    cfg_file = path / "config.json"
+    if not cfg_file.is_file():
+        raise FileNotFoundError(f"{cfg_file} is missing: is {path} a run directory of ./build/train?")
+    config = json.loads(cfg_file.read_text())
+    params = params_from_dict(config.get("env", {}))
+    actor_file = path / f"actor_{actor}.txt"
+    if not actor_file.is_file():
+        raise FileNotFoundError(f"{actor_file} is missing: the run has not evaluated a policy yet")
+    mlp = _core.load_mlp(str(actor_file))
+    episodes, evals, reference = [], [], None
+    log = path / "log.jsonl"
+    if log.is_file():
+        for n, line in enumerate(log.read_text().splitlines(), 1):
+            if not line.strip():
+                continue
+            try:
+                rec = json.loads(line)
+            except json.JSONDecodeError as e:
+                raise ValueError(f"{log}:{n}: not valid JSON ({e})") from None
+            kind = rec.get("type")
+            if kind == "episode":
+                episodes.append(rec)
+            elif kind == "eval":
+                evals.append(rec)
+            elif kind == "reference":
+                reference = rec
+    return Run(path, config, params, mlp, episodes, evals, reference)
+
+
+@dataclass(frozen=True)
+class PolicyEvaluation:
+    """Closed-loop runs of a policy and of the PD reference under the same seeds (noise)."""
+
+    seeds: np.ndarray  # (k,)
+    survived: np.ndarray  # (k,) bool
+    mean_cost: float  # mean of -reward per step, all runs
+    pd_mean_cost: float
+    cost_vs_pd: float
+    cop_f50_full_band_hz: float  # raw COP, 0-50 Hz: chatter shows as F50 above ~20 Hz
+    cop_rms_mm: float  # 10 Hz low-passed COP after 5 s, mean over surviving runs
+    trajectories: list[Trajectory] = field(repr=False)
+
+
+def evaluate_policy(params: _core.Params, policy, *, seeds=range(5), duration: float = 60.0) -> PolicyEvaluation:
+    """Simulate `policy` (Mlp or LinearPolicy) and the PD reference for each seed."""
+    seeds = np.asarray(list(seeds))
+    trajs = [simulate(params, policy=policy, duration=duration, seed=int(s)) for s in seeds]
+    pds = [simulate(params, policy=pd_reference(params), duration=duration, seed=int(s)) for s in seeds]
+    cost = float(np.mean(np.concatenate([-t.reward for t in trajs])))
+    pd_cost = float(np.mean(np.concatenate([-t.reward for t in pds])))
+    alive = [t for t in trajs if not t.terminated]
+    f50 = [sway_measures(t.cop * 1e3, t.fs, t_skip_s=5, lowpass_hz=None, f_max_hz=t.fs / 2).spectral.f50_hz
+           for t in alive]
+    rms = [sway_measures(t.cop * 1e3, t.fs, t_skip_s=5).time.rms_mm for t in alive]
+    return PolicyEvaluation(
+        seeds=seeds,
+        survived=np.array([not t.terminated for t in trajs]),
+        mean_cost=cost,
+        pd_mean_cost=pd_cost,
+        cost_vs_pd=cost / pd_cost,
+        cop_f50_full_band_hz=float(np.median(f50)) if f50 else float("nan"),
+        cop_rms_mm=float(np.mean(rms)) if rms else float("nan"),
+        trajectories=trajs,
+    )

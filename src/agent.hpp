@@ -1,0 +1,85 @@
+// DDPG and TD3 agents on libtorch (thesis sections 2.7, 3.1-3.4; Lillicrap et al. 2016;
+// Fujimoto et al. 2018): actor and critic MLPs, target networks with soft updates, Adam.
+// This header includes torch: keep it out of files that do not need it.
+#pragma once
+
+#include <torch/torch.h>
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "config.hpp"
+#include "pendulum/mlp.hpp"
+#include "pendulum/replay_buffer.hpp"
+#include "pendulum/rng.hpp"
+
+namespace trainer {
+
+// Linear -> [LayerNorm | BatchNorm] -> activation per hidden layer; Linear [-> tanh] out.
+// Inputs are multiplied by the fixed buffer input_scale first.
+class MlpNetImpl : public torch::nn::Module {
+ public:
+  MlpNetImpl(int in, const std::vector<int>& hidden, int out, const std::string& activation,
+             const std::string& normalization, bool tanh_output, torch::Tensor input_scale, bool odd = false);
+  torch::Tensor forward(torch::Tensor x);
+
+  // The same function as a core MLP (eval-mode batch norm folded into the affine maps).
+  pendulum::Mlp to_core() const;
+
+  std::vector<torch::nn::Linear> linears;
+  std::vector<torch::nn::LayerNorm> layer_norms;
+  std::vector<torch::nn::BatchNorm1d> batch_norms;
+  torch::Tensor input_scale;
+  pendulum::Activation activation;
+  bool tanh_output;
+  bool odd;  // forward(x) = (f(x) - f(-x)) / 2
+
+ private:
+  torch::Tensor body(torch::Tensor x);
+};
+TORCH_MODULE(MlpNet);
+
+struct UpdateStats {
+  double critic_loss = 0.0;
+  double actor_loss = 0.0;  // of the last actor update
+  bool actor_updated = false;
+};
+
+// A non-finite loss or action: training stops, keeping the last good checkpoint.
+struct NonFiniteError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+class Agent {
+ public:
+  Agent(const Config& config, int obs_dim);
+
+  // One gradient update from a mini-batch; writes |TD errors| into td_abs when given.
+  UpdateStats update(const pendulum::TransitionBatch& batch, pendulum::Rng& rng, std::vector<double>* td_abs);
+
+  // The actor as a core MLP: acting and evaluation run in Eigen, without torch.
+  pendulum::Mlp export_actor() const { return actor_->to_core(); }
+  MlpNet& actor() { return actor_; }
+
+  std::int64_t updates() const { return updates_; }
+  void save(torch::serialize::OutputArchive& archive) const;
+  void load(torch::serialize::InputArchive& archive);
+
+ private:
+  torch::Tensor critic_value(MlpNet& critic, const torch::Tensor& obs, const torch::Tensor& action);
+  void soft_update();
+
+  AgentConfig cfg_;
+  int obs_dim_;
+  bool td3_;
+  MlpNet actor_{nullptr}, actor_target_{nullptr};
+  MlpNet critic1_{nullptr}, critic1_target_{nullptr}, critic2_{nullptr}, critic2_target_{nullptr};
+  std::unique_ptr<torch::optim::Adam> actor_opt_, critic_opt_;
+  std::vector<torch::Tensor> online_params_, target_params_, critic_params_;
+  std::int64_t updates_ = 0;
+  std::vector<float> noise_;    // target-policy smoothing draws
+  std::vector<float> perturb_;  // CAPS state perturbations
+};
+
+}  // namespace trainer

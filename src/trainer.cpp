@@ -1,0 +1,610 @@
+#include "trainer.hpp"
+
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstring>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "agent.hpp"
+#include "pendulum/environment.hpp"
+#include "pendulum/mlp_file.hpp"
+#include "pendulum/n_step.hpp"
+#include "pendulum/policy.hpp"
+#include "pendulum/prioritized_replay_buffer.hpp"
+#include "pendulum/simulate.hpp"
+
+namespace fs = std::filesystem;
+using nlohmann::ordered_json;
+
+namespace trainer {
+namespace {
+
+volatile std::sig_atomic_t g_interrupted = 0;
+void on_interrupt(int) { g_interrupted = 1; }
+
+double peak_rss_mb() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_maxrss / 1024.0;
+}
+
+void write_atomically(const fs::path& path, const std::string& text) {
+  const fs::path tmp = path.string() + ".tmp";
+  {
+    std::ofstream os(tmp);
+    os << text;
+    if (!os) throw std::runtime_error("cannot write " + tmp.string());
+  }
+  fs::rename(tmp, path);
+}
+
+// JSON-lines file whose length at each checkpoint is recorded, so a resumed run can cut
+// it back to exactly what the checkpoint had seen.
+class LogFile {
+ public:
+  void open(const fs::path& path, std::uintmax_t keep_bytes, bool truncate) {
+    path_ = path;
+    if (truncate || !fs::exists(path)) {
+      std::ofstream(path, std::ios::trunc);
+    } else {
+      fs::resize_file(path, keep_bytes);
+    }
+    os_.open(path, std::ios::app);
+    if (!os_) throw std::runtime_error("cannot open log " + path.string());
+  }
+  void write(const ordered_json& j) {
+    os_ << j.dump() << '\n';
+    os_.flush();
+  }
+  std::uintmax_t bytes() { return static_cast<std::uintmax_t>(os_.tellp()); }
+
+ private:
+  fs::path path_;
+  std::ofstream os_;
+};
+
+double round_sig(double x) {  // log numbers with 10 significant digits
+  if (x == 0.0 || !std::isfinite(x)) return x;
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.10g", x);
+  return std::strtod(buf, nullptr);
+}
+
+torch::Tensor snapshot_tensor(const pendulum::Rng& rng) {
+  const auto s = rng.snapshot();
+  std::vector<std::int64_t> words(s.words.begin(), s.words.end());
+  std::int64_t spare_bits;
+  std::memcpy(&spare_bits, &s.spare, sizeof spare_bits);
+  words.push_back(s.has_spare);
+  words.push_back(spare_bits);
+  return torch::tensor(words, torch::kLong);
+}
+
+void restore_rng(pendulum::Rng& rng, const torch::Tensor& t) {
+  const auto w = t.contiguous();
+  const auto* p = w.data_ptr<std::int64_t>();
+  pendulum::Rng::Snapshot s{};
+  for (int i = 0; i < 4; ++i) s.words[i] = static_cast<std::uint64_t>(p[i]);
+  s.has_spare = p[4] != 0;
+  std::memcpy(&s.spare, &p[5], sizeof s.spare);
+  rng.restore(s);
+}
+
+torch::Tensor float_tensor(const std::vector<float>& v) {
+  return torch::from_blob(const_cast<float*>(v.data()), {static_cast<std::int64_t>(v.size())}, torch::kFloat).clone();
+}
+// A fresh tensor for every read: the archive cannot read into one that holds loaded storage.
+torch::Tensor read_tensor(torch::serialize::InputArchive& ar, const std::string& key) {
+  torch::Tensor t;
+  ar.read(key, t);
+  return t;
+}
+
+void read_floats(torch::serialize::InputArchive& ar, const std::string& key, std::vector<float>& out) {
+  const torch::Tensor t = read_tensor(ar, key);
+  if (static_cast<std::size_t>(t.numel()) != out.size()) throw std::runtime_error("checkpoint: bad size of " + key);
+  std::memcpy(out.data(), t.contiguous().data_ptr<float>(), out.size() * sizeof(float));
+}
+
+std::int64_t read_int(torch::serialize::InputArchive& ar, const std::string& key) {
+  c10::IValue v;
+  ar.read(key, v);
+  return v.toInt();
+}
+double read_double(torch::serialize::InputArchive& ar, const std::string& key) {
+  c10::IValue v;
+  ar.read(key, v);
+  return v.toDouble();
+}
+
+std::string format_duration(double s) {
+  char buf[32];
+  if (s < 90) std::snprintf(buf, sizeof buf, "%.0f s", s);
+  else if (s < 5400) std::snprintf(buf, sizeof buf, "%.1f min", s / 60);
+  else std::snprintf(buf, sizeof buf, "%.1f h", s / 3600);
+  return buf;
+}
+
+// Exploration noise in action units: Gaussian, or Ornstein-Uhlenbeck
+// x += theta*(0 - x)*dt + sigma*sqrt(dt)*N(0,1) (Uhlenbeck & Ornstein 1930; as in SB3).
+struct ActionNoise {
+  bool ou;
+  double sigma, theta, dt;
+  double state = 0.0;
+  double sample(pendulum::Rng& rng) {
+    if (!ou) return sigma * rng.normal();
+    state += theta * (-state) * dt + sigma * std::sqrt(dt) * rng.normal();
+    return state;
+  }
+  void reset() { state = 0.0; }
+};
+
+template <class Policy>
+EvalResult evaluate(const pendulum::Params& params, Policy&& policy, int episodes, double seconds,
+                    std::int64_t eval_seed) {
+  const pendulum::Model model(params);
+  const int n_steps = static_cast<int>(std::lround(seconds / params.dt));
+  const int skip = static_cast<int>(std::lround(5.0 / params.dt));
+  EvalResult r;
+  double cost = 0.0, falls_time = 0.0;
+  long steps = 0;
+  int survived = 0;
+  for (int e = 0; e < episodes; ++e) {
+    pendulum::Rng rng(static_cast<std::uint64_t>(eval_seed + e));
+    const pendulum::State initial = model.initial_state(rng);
+    const pendulum::Trajectory tr = pendulum::simulate(model, policy, n_steps, initial, rng);
+    for (double rew : tr.reward) cost -= rew;
+    steps += static_cast<long>(tr.size());
+    if (tr.terminated) {
+      falls_time += tr.size() * params.dt;
+      continue;
+    }
+    ++survived;
+    double mean = 0.0, path = 0.0;
+    const int n = static_cast<int>(tr.size()) - skip;
+    for (int k = skip; k < static_cast<int>(tr.size()); ++k) mean += tr.cop[k];
+    mean /= n;
+    double ss = 0.0;
+    for (int k = skip; k < static_cast<int>(tr.size()); ++k) {
+      ss += (tr.cop[k] - mean) * (tr.cop[k] - mean);
+      if (k > skip) path += std::abs(tr.cop[k] - tr.cop[k - 1]);
+    }
+    r.cop_rms_mm += 1e3 * std::sqrt(ss / n);
+    r.cop_velocity_mm_s += 1e3 * path / (n * params.dt);
+  }
+  r.survival = static_cast<double>(survived) / episodes;
+  r.mean_cost = steps ? cost / steps : 0.0;
+  if (survived) {
+    r.cop_rms_mm /= survived;
+    r.cop_velocity_mm_s /= survived;
+  }
+  if (survived < episodes) r.mean_fall_time_s = falls_time / (episodes - survived);
+  return r;
+}
+
+}  // namespace
+
+EvalResult evaluate_mlp(const pendulum::Params& params, const pendulum::Mlp& policy, int episodes, double seconds,
+                        std::int64_t eval_seed) {
+  return evaluate(params, pendulum::MlpPolicy{&policy}, episodes, seconds, eval_seed);
+}
+
+EvalResult evaluate_pd(const pendulum::Params& params, int episodes, double seconds, std::int64_t eval_seed) {
+  const double mgl = params.mass * params.gravity * params.length;
+  return evaluate(params, pendulum::LinearFeedbackPolicy{1.3 * mgl, 0.3 * mgl, params.tau_max}, episodes, seconds,
+                  eval_seed);
+}
+
+namespace {
+
+class Trainer {
+ public:
+  Trainer(const Config& c, const RunOptions& o)
+      : cfg_(c),
+        opt_(o),
+        dir_(o.run_dir),
+        env_(c.env, static_cast<std::uint64_t>(c.train.seed)),
+        agent_((torch::manual_seed(static_cast<std::uint64_t>(c.train.seed)), c), c.env.observation_dim()),
+        obs_dim_(c.env.observation_dim()),
+        uniform_(static_cast<std::size_t>(c.agent.prioritized ? 1 : c.agent.buffer_size), obs_dim_, 1),
+        per_(static_cast<std::size_t>(c.agent.prioritized ? c.agent.buffer_size : 1), obs_dim_, 1, c.agent.per_alpha,
+             c.agent.per_eps),
+        nstep_(c.agent.n_step, c.agent.gamma),
+        explore_rng_(static_cast<std::uint64_t>(c.train.seed) * 0x9E3779B97F4A7C15ULL + 1),
+        replay_rng_(static_cast<std::uint64_t>(c.train.seed) * 0x9E3779B97F4A7C15ULL + 2),
+        noise_{c.agent.exploration == "ou", c.agent.exploration_sigma, c.agent.ou_theta, c.agent.ou_dt} {}
+
+  int run() {
+    const bool resumed = opt_.resume && fs::exists(dir_ / "checkpoint.pt");
+    std::uintmax_t log_bytes = 0, timing_bytes = 0;
+    if (resumed) load_checkpoint(log_bytes, timing_bytes);
+    log_.open(dir_ / "log.jsonl", log_bytes, !resumed);
+    timing_.open(dir_ / "timing.jsonl", timing_bytes, !resumed);
+    policy_ = agent_.export_actor();
+
+    const auto& t = cfg_.train;
+    if (!resumed) {
+      obs_ = env_.reset(static_cast<std::uint64_t>(t.seed));
+      pd_ = evaluate_pd(cfg_.env, t.eval_episodes, t.eval_seconds, t.eval_seed);
+      ordered_json ref{{"type", "reference"},
+                       {"controller", "pd"},
+                       {"kp_over_mgl", 1.3},
+                       {"kd_over_mgl_s", 0.3},
+                       {"survival", pd_.survival},
+                       {"mean_cost", round_sig(pd_.mean_cost)},
+                       {"cop_rms_mm", round_sig(pd_.cop_rms_mm)},
+                       {"cop_velocity_mm_s", round_sig(pd_.cop_velocity_mm_s)}};
+      log_.write(ref);
+    }
+    std::signal(SIGINT, on_interrupt);
+    std::signal(SIGTERM, on_interrupt);
+    start_ = Clock::now();
+    start_step_ = step_;
+    last_progress_ = start_;
+    const bool tty = isatty(STDERR_FILENO);
+    std::vector<double> td_abs;
+
+    try {
+      while (step_ < t.total_steps) {
+        if (step_ == opt_.kill_at_step) _exit(137);  // abrupt, no cleanup: what SIGKILL leaves behind
+        env_step();
+        ++step_;
+        if (step_ > t.learning_starts && step_ % t.train_freq == 0) {
+          for (int g = 0; g < t.gradient_steps; ++g) train_step(td_abs);
+        }
+        if (step_ % t.eval_every == 0 || step_ == t.total_steps) run_eval(tty);
+        if ((t.checkpoint_every > 0 && step_ % t.checkpoint_every == 0) || step_ == t.total_steps) save_checkpoint();
+        if (cfg_.output.progress && tty) progress(false);
+        if (g_interrupted) {
+          save_checkpoint();
+          if (tty) std::cerr << '\n';
+          std::cerr << "interrupted at step " << step_ << "; checkpoint saved. Continue with --resume "
+                    << dir_.string() << "\n";
+          return 130;
+        }
+      }
+    } catch (const NonFiniteError& e) {
+      if (tty) std::cerr << '\n';
+      std::cerr << "error: " << e.what() << " at env step " << step_ << "; the run stopped. "
+                << (last_checkpoint_ >= 0 ? "Last good checkpoint: step " + std::to_string(last_checkpoint_)
+                                          : std::string("No checkpoint was written yet"))
+                << " in " << (dir_ / "checkpoint.pt").string() << "\n";
+      return 3;
+    }
+    if (cfg_.output.progress && tty) {
+      progress(true);
+      std::cerr << '\n';
+    }
+    write_summary();
+    return 0;
+  }
+
+ private:
+  using Clock = std::chrono::steady_clock;
+
+  void env_step() {
+    const auto& t = cfg_.train;
+    double action;
+    if (step_ < t.learning_starts) {
+      action = explore_rng_.uniform(-1.0, 1.0);
+    } else {
+      action = std::clamp(policy_.forward_scalar(obs_.data()) + noise_.sample(explore_rng_), -1.0, 1.0);
+    }
+    if (!std::isfinite(action)) throw NonFiniteError("non-finite action");
+    const pendulum::StepResult r = env_.step(action);
+    const auto& out = r.outcome;
+    const auto& a = cfg_.agent;
+    const double shaped = out.reward + a.alive_bonus - (out.terminated ? a.termination_penalty : 0.0);
+    pendulum::Transition tr;
+    tr.obs.assign(obs_.begin(), obs_.begin() + obs_dim_);
+    tr.action = {static_cast<float>(action)};
+    tr.reward = static_cast<float>(a.reward_scale * shaped);
+    tr.next_obs.assign(r.observation.begin(), r.observation.begin() + obs_dim_);
+    tr.terminated = out.terminated;
+    tr.truncated = out.truncated && !out.terminated;
+    nstep_.push(std::move(tr), [&](const pendulum::Transition& x) {
+      if (a.prioritized) {
+        per_.add(x.obs.data(), x.action.data(), x.reward, x.next_obs.data(), x.terminated, x.truncated, x.discount);
+      } else {
+        uniform_.add(x.obs.data(), x.action.data(), x.reward, x.next_obs.data(), x.terminated, x.truncated,
+                     x.discount);
+      }
+    });
+    episode_return_ += out.reward;
+    ++episode_length_;
+    obs_ = r.observation;
+    if (out.terminated || out.truncated) {
+      ++episode_;
+      log_.write(ordered_json{{"type", "episode"},
+                              {"step", step_ + 1},
+                              {"episode", episode_},
+                              {"return", round_sig(episode_return_)},
+                              {"length", episode_length_},
+                              {"terminated", out.terminated}});
+      episode_return_ = 0.0;
+      episode_length_ = 0;
+      noise_.reset();
+      obs_ = env_.reset();
+    }
+  }
+
+  void train_step(std::vector<double>& td_abs) {
+    const auto& a = cfg_.agent;
+    const std::size_t stored = a.prioritized ? per_.size() : uniform_.size();
+    if (stored < static_cast<std::size_t>(a.batch_size)) return;
+    UpdateStats s;
+    if (a.prioritized) {
+      const double beta = pendulum::annealed_beta(a.per_beta0, step_, cfg_.train.total_steps);
+      per_.sample(a.batch_size, beta, replay_rng_, batch_);
+      s = agent_.update(batch_, replay_rng_, &td_abs);
+      per_.update_priorities(batch_.index.data(), td_abs.data(), batch_.size);
+    } else {
+      uniform_.sample(a.batch_size, replay_rng_, batch_);
+      s = agent_.update(batch_, replay_rng_, nullptr);
+    }
+    critic_loss_sum_ += s.critic_loss;
+    ++critic_loss_count_;
+    if (s.actor_updated) {
+      actor_loss_last_ = s.actor_loss;
+      policy_ = agent_.export_actor();
+    }
+  }
+
+  void run_eval(bool tty) {
+    const auto& t = cfg_.train;
+    const EvalResult e = evaluate_mlp(cfg_.env, policy_, t.eval_episodes, t.eval_seconds, t.eval_seed);
+    last_eval_ = e;
+    have_eval_ = true;
+    const double ratio = pd_.mean_cost > 0 ? e.mean_cost / pd_.mean_cost : 0.0;
+    ordered_json j{{"type", "eval"},
+                   {"step", step_},
+                   {"episodes", t.eval_episodes},
+                   {"survival", e.survival},
+                   {"mean_cost", round_sig(e.mean_cost)},
+                   {"cost_vs_pd", round_sig(ratio)},
+                   {"cop_rms_mm", round_sig(e.cop_rms_mm)},
+                   {"cop_velocity_mm_s", round_sig(e.cop_velocity_mm_s)},
+                   {"mean_fall_time_s", round_sig(e.mean_fall_time_s)},
+                   {"critic_loss", round_sig(critic_loss_count_ ? critic_loss_sum_ / critic_loss_count_ : 0.0)},
+                   {"actor_loss", round_sig(actor_loss_last_)},
+                   {"updates", agent_.updates()}};
+    log_.write(j);
+    critic_loss_sum_ = 0.0;
+    critic_loss_count_ = 0;
+    const double wall = std::chrono::duration<double>(Clock::now() - start_).count() + wall_before_;
+    timing_.write(ordered_json{{"step", step_}, {"wall_s", wall}, {"peak_rss_mb", peak_rss_mb()}});
+    pendulum::save_mlp((dir_ / "actor_last.txt").string(), policy_);
+    // Best: survive most, then cost least.
+    if (!have_best_ || e.survival > best_.survival ||
+        (e.survival == best_.survival && e.mean_cost < best_.mean_cost)) {
+      best_ = e;
+      best_step_ = step_;
+      have_best_ = true;
+      pendulum::save_mlp((dir_ / "actor_best.txt").string(), policy_);
+    }
+    if (cfg_.output.progress && !tty) {
+      char buf[256];
+      std::snprintf(buf, sizeof buf, "step %lld/%lld  eval: survive %.0f%%, cost %.3g (%.2fx PD), COP RMS %.2f mm",
+                    static_cast<long long>(step_), static_cast<long long>(t.total_steps), 100 * e.survival,
+                    e.mean_cost, ratio, e.cop_rms_mm);
+      std::cerr << buf << "\n";
+    }
+  }
+
+  void progress(bool force) {
+    const auto now = Clock::now();
+    if (!force && now - last_progress_ < std::chrono::milliseconds(250)) return;
+    last_progress_ = now;
+    const double elapsed = std::chrono::duration<double>(now - start_).count();
+    const double rate = elapsed > 0 ? (step_ - start_step_) / elapsed : 0.0;
+    const double eta = rate > 0 ? (cfg_.train.total_steps - step_) / rate : 0.0;
+    char evalbuf[96] = "no eval yet";
+    if (have_eval_) {
+      std::snprintf(evalbuf, sizeof evalbuf, "eval: survive %.0f%%, cost %.2fx PD", 100 * last_eval_.survival,
+                    pd_.mean_cost > 0 ? last_eval_.mean_cost / pd_.mean_cost : 0.0);
+    }
+    char buf[256];
+    std::snprintf(buf, sizeof buf, "\r\033[Kstep %lld/%lld  episodes %lld  %s  %.0f steps/s  ETA %s",
+                  static_cast<long long>(step_), static_cast<long long>(cfg_.train.total_steps),
+                  static_cast<long long>(episode_), evalbuf, rate, format_duration(eta).c_str());
+    std::cerr << buf << std::flush;
+  }
+
+  void save_checkpoint() {
+    torch::serialize::OutputArchive ar;
+    agent_.save(ar);
+    ar.write("step", c10::IValue(step_));
+    ar.write("episode", c10::IValue(episode_));
+    ar.write("episode_return", c10::IValue(episode_return_));
+    ar.write("episode_length", c10::IValue(episode_length_));
+    ar.write("log_bytes", c10::IValue(static_cast<std::int64_t>(log_.bytes())));
+    ar.write("timing_bytes", c10::IValue(static_cast<std::int64_t>(timing_.bytes())));
+    ar.write("wall_s", c10::IValue(wall_before_ + std::chrono::duration<double>(Clock::now() - start_).count()));
+    ar.write("rng_env", snapshot_tensor(env_.rng()));
+    ar.write("rng_explore", snapshot_tensor(explore_rng_));
+    ar.write("rng_replay", snapshot_tensor(replay_rng_));
+    const pendulum::State& s = env_.state();
+    ar.write("env_state", torch::tensor({s.theta, s.omega, s.tau, static_cast<double>(s.step)}, torch::kDouble));
+    ar.write("obs", torch::tensor(std::vector<double>(obs_.begin(), obs_.end()), torch::kDouble));
+    ar.write("ou_state", c10::IValue(noise_.state));
+    ar.write("pd", torch::tensor({pd_.survival, pd_.mean_cost, pd_.cop_rms_mm, pd_.cop_velocity_mm_s},
+                                 torch::kDouble));
+    ar.write("best", torch::tensor({have_best_ ? 1.0 : 0.0, best_.survival, best_.mean_cost,
+                                    static_cast<double>(best_step_)},
+                                   torch::kDouble));
+    ar.write("critic_loss", torch::tensor({critic_loss_sum_, static_cast<double>(critic_loss_count_),
+                                           actor_loss_last_}, torch::kDouble));
+    // Pending n-step transitions.
+    const auto& pending = nstep_.pending();
+    std::vector<float> pend;
+    for (const auto& p : pending) {
+      pend.insert(pend.end(), p.obs.begin(), p.obs.end());
+      pend.push_back(p.action[0]);
+      pend.push_back(p.reward);
+      pend.insert(pend.end(), p.next_obs.begin(), p.next_obs.end());
+      pend.push_back(p.terminated);
+      pend.push_back(p.truncated);
+    }
+    ar.write("nstep_pending", float_tensor(pend));
+    ar.write("nstep_count", c10::IValue(static_cast<std::int64_t>(pending.size())));
+    // Replay.
+    pendulum::TransitionStorage& st = cfg_.agent.prioritized ? per_.storage() : uniform_.storage();
+    ar.write("replay_size", c10::IValue(static_cast<std::int64_t>(st.size())));
+    ar.write("replay_position", c10::IValue(static_cast<std::int64_t>(st.position())));
+    ar.write("replay_obs", float_tensor(st.obs()));
+    ar.write("replay_next_obs", float_tensor(st.next_obs()));
+    ar.write("replay_action", float_tensor(st.action()));
+    ar.write("replay_reward", float_tensor(st.reward()));
+    ar.write("replay_terminated", float_tensor(st.terminated()));
+    ar.write("replay_truncated", float_tensor(st.truncated()));
+    ar.write("replay_discount", float_tensor(st.discount()));
+    if (cfg_.agent.prioritized) {
+      std::vector<double> leaves(st.size());
+      for (std::size_t i = 0; i < st.size(); ++i) leaves[i] = per_.tree().get(i);
+      ar.write("per_leaves", torch::tensor(leaves, torch::kDouble));
+      ar.write("per_max_priority", c10::IValue(per_.max_priority()));
+    }
+    const fs::path path = dir_ / "checkpoint.pt", tmp = dir_ / "checkpoint.pt.tmp";
+    ar.save_to(tmp.string());
+    fs::rename(tmp, path);  // atomic: a reader sees the old or the new checkpoint, never half of one
+    last_checkpoint_ = step_;
+  }
+
+  void load_checkpoint(std::uintmax_t& log_bytes, std::uintmax_t& timing_bytes) {
+    torch::serialize::InputArchive ar;
+    ar.load_from((dir_ / "checkpoint.pt").string());
+    agent_.load(ar);
+    step_ = read_int(ar, "step");
+    episode_ = read_int(ar, "episode");
+    episode_return_ = read_double(ar, "episode_return");
+    episode_length_ = read_int(ar, "episode_length");
+    log_bytes = static_cast<std::uintmax_t>(read_int(ar, "log_bytes"));
+    timing_bytes = static_cast<std::uintmax_t>(read_int(ar, "timing_bytes"));
+    wall_before_ = read_double(ar, "wall_s");
+    restore_rng(env_.rng(), read_tensor(ar, "rng_env"));
+    restore_rng(explore_rng_, read_tensor(ar, "rng_explore"));
+    restore_rng(replay_rng_, read_tensor(ar, "rng_replay"));
+    auto doubles = [&](const char* key) {
+      torch::Tensor x;
+      ar.read(key, x);
+      x = x.contiguous();
+      return std::vector<double>(x.data_ptr<double>(), x.data_ptr<double>() + x.numel());
+    };
+    const auto s = doubles("env_state");
+    env_.set_state(pendulum::State{s[0], s[1], s[2], static_cast<int>(s[3])});
+    const auto o = doubles("obs");
+    std::copy(o.begin(), o.end(), obs_.begin());
+    noise_.state = read_double(ar, "ou_state");
+    const auto pd = doubles("pd");
+    pd_ = EvalResult{pd[0], pd[1], pd[2], pd[3], 0.0};
+    const auto best = doubles("best");
+    have_best_ = best[0] != 0.0;
+    best_.survival = best[1];
+    best_.mean_cost = best[2];
+    best_step_ = static_cast<std::int64_t>(best[3]);
+    const auto cl = doubles("critic_loss");
+    critic_loss_sum_ = cl[0];
+    critic_loss_count_ = static_cast<std::int64_t>(cl[1]);
+    actor_loss_last_ = cl[2];
+    const auto count = read_int(ar, "nstep_count");
+    const torch::Tensor t = read_tensor(ar, "nstep_pending").contiguous();
+    const float* p = t.data_ptr<float>();
+    std::deque<pendulum::Transition> pending;
+    for (std::int64_t i = 0; i < count; ++i) {
+      pendulum::Transition x;
+      x.obs.assign(p, p + obs_dim_);
+      p += obs_dim_;
+      x.action = {*p++};
+      x.reward = *p++;
+      x.next_obs.assign(p, p + obs_dim_);
+      p += obs_dim_;
+      x.terminated = *p++ != 0.0f;
+      x.truncated = *p++ != 0.0f;
+      pending.push_back(std::move(x));
+    }
+    nstep_.restore(std::move(pending));
+    pendulum::TransitionStorage& st = cfg_.agent.prioritized ? per_.storage() : uniform_.storage();
+    read_floats(ar, "replay_obs", st.obs());
+    read_floats(ar, "replay_next_obs", st.next_obs());
+    read_floats(ar, "replay_action", st.action());
+    read_floats(ar, "replay_reward", st.reward());
+    read_floats(ar, "replay_terminated", st.terminated());
+    read_floats(ar, "replay_truncated", st.truncated());
+    read_floats(ar, "replay_discount", st.discount());
+    st.set_counters(static_cast<std::size_t>(read_int(ar, "replay_size")),
+                    static_cast<std::size_t>(read_int(ar, "replay_position")));
+    if (cfg_.agent.prioritized) {
+      const auto leaves = doubles("per_leaves");
+      for (std::size_t i = 0; i < leaves.size(); ++i) per_.restore_priority(i, leaves[i]);
+      per_.set_max_priority(read_double(ar, "per_max_priority"));
+    }
+    last_checkpoint_ = step_;
+    std::cerr << "resuming " << dir_.string() << " from step " << step_ << "\n";
+  }
+
+  void write_summary() {
+    const double wall = wall_before_ + std::chrono::duration<double>(Clock::now() - start_).count();
+    ordered_json j{{"total_steps", step_},
+                   {"episodes", episode_},
+                   {"updates", agent_.updates()},
+                   {"wall_s", wall},
+                   {"steps_per_s_this_session",
+                    (step_ - start_step_) / std::max(1e-9, std::chrono::duration<double>(Clock::now() - start_).count())},
+                   {"peak_rss_mb", peak_rss_mb()},
+                   {"threads", cfg_.train.threads},
+                   {"pd_mean_cost", pd_.mean_cost},
+                   {"final", {{"survival", last_eval_.survival},
+                              {"mean_cost", last_eval_.mean_cost},
+                              {"cost_vs_pd", pd_.mean_cost > 0 ? last_eval_.mean_cost / pd_.mean_cost : 0.0},
+                              {"cop_rms_mm", last_eval_.cop_rms_mm},
+                              {"cop_velocity_mm_s", last_eval_.cop_velocity_mm_s}}},
+                   {"best", {{"step", best_step_}, {"survival", best_.survival}, {"mean_cost", best_.mean_cost}}}};
+    write_atomically(dir_ / "summary.json", j.dump(2) + "\n");
+    std::cerr << "done: " << step_ << " steps in " << format_duration(wall) << "; final policy survives "
+              << 100 * last_eval_.survival << "% at " << last_eval_.mean_cost / std::max(1e-300, pd_.mean_cost)
+              << "x the PD cost. Files in " << dir_.string() << "\n";
+  }
+
+  Config cfg_;
+  RunOptions opt_;
+  fs::path dir_;
+  pendulum::Environment env_;
+  Agent agent_;
+  int obs_dim_;
+  pendulum::ReplayBuffer uniform_;
+  pendulum::PrioritizedReplayBuffer per_;
+  pendulum::NStepAccumulator nstep_;
+  pendulum::Rng explore_rng_, replay_rng_;
+  ActionNoise noise_;
+  pendulum::TransitionBatch batch_;
+  pendulum::Mlp policy_;
+  pendulum::Observation obs_{};
+  LogFile log_, timing_;
+  std::int64_t step_ = 0, episode_ = 0, episode_length_ = 0, start_step_ = 0, last_checkpoint_ = -1;
+  double episode_return_ = 0.0, wall_before_ = 0.0;
+  EvalResult pd_, last_eval_, best_;
+  bool have_eval_ = false, have_best_ = false;
+  std::int64_t best_step_ = -1;
+  double critic_loss_sum_ = 0.0, actor_loss_last_ = 0.0;
+  std::int64_t critic_loss_count_ = 0;
+  Clock::time_point start_, last_progress_;
+};
+
+}  // namespace
+
+int run_training(const Config& config, const RunOptions& options) {
+  torch::set_num_threads(config.train.threads);
+  Trainer t(config, options);
+  return t.run();
+}
+
+}  // namespace trainer

@@ -1,0 +1,60 @@
+// Trainer config: defaults, JSON mirror, and errors that name the key.
+#include <catch2/catch.hpp>
+
+#include "config.hpp"
+
+using namespace trainer;
+
+namespace {
+std::string error_of(const std::string& json) {
+  try {
+    parse_config(json, "cfg.json");
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+TEST_CASE("an empty config is the defaults, and the dump parses back to itself", "[config]") {
+  const Config c = parse_config("{}", "cfg.json");
+  CHECK(c.env.filter_factor == 0.83);
+  CHECK(c.agent.batch_size == 256);
+  const std::string dumped = config_to_json(c);
+  CHECK(config_to_json(parse_config(dumped, "dump")) == dumped);
+  CHECK(dumped.find("\"termination_penalty\"") != std::string::npos);
+  CHECK(dumped.find("\"observe_torque\"") != std::string::npos);
+}
+
+TEST_CASE("values override the defaults", "[config]") {
+  const Config c = parse_config(R"({"env": {"filter_factor": 0.35, "max_steps": 500},
+                                    "agent": {"actor_hidden": [32, 16], "algorithm": "ddpg"},
+                                    "train": {"total_steps": 1e4}, "output": {"run_dir": "x"}})",
+                                "cfg.json");
+  CHECK(c.env.filter_factor == 0.35);
+  CHECK(c.env.max_steps == 500);
+  CHECK(c.agent.actor_hidden == std::vector<int>{32, 16});
+  CHECK(c.agent.algorithm == "ddpg");
+  CHECK(c.train.total_steps == 10000);
+  CHECK(c.output.run_dir == "x");
+}
+
+TEST_CASE("config errors name the key and suggest near misses", "[config]") {
+  CHECK_THAT(error_of(R"({"agent": {"actor_lrr": 1e-3}})"),
+             Catch::Contains("unknown key 'agent.actor_lrr'") && Catch::Contains("did you mean 'agent.actor_lr'"));
+  CHECK_THAT(error_of(R"({"env": {"filter_facter": 0.5}})"), Catch::Contains("'env.filter_factor'"));
+  CHECK_THAT(error_of(R"({"agnet": {}})"), Catch::Contains("unknown section 'agnet'") && Catch::Contains("'agent'"));
+  CHECK_THAT(error_of(R"({"train": {"total_steps": "many"}})"),
+             Catch::Contains("'train.total_steps' must be an integer"));
+  CHECK_THAT(error_of(R"({"train": {"total_steps": 1.5}})"), Catch::Contains("'train.total_steps'"));
+  CHECK_THAT(error_of(R"({"agent": {"prioritized": 1}})"), Catch::Contains("'agent.prioritized' must be true or false"));
+  CHECK_THAT(error_of(R"({"agent": {"gamma": 1.0}})"), Catch::Contains("'agent.gamma' must be in [0, 1)"));
+  CHECK_THAT(error_of(R"({"agent": {"algorithm": "sac"}})"), Catch::Contains("'agent.algorithm'"));
+  CHECK_THAT(error_of(R"({"agent": {"actor_hidden": [64, 0]}})"), Catch::Contains("'agent.actor_hidden'"));
+  CHECK_THAT(error_of(R"({"env": {"mass": -1}})"), Catch::Contains("'env.mass'"));
+  CHECK_THAT(error_of(R"({"env": {"filter_factor": 0}})"), Catch::Contains("'env.filter_factor'"));
+  CHECK_THAT(error_of(R"({"env": {"dt": 0}})"), Catch::Contains("'env.dt'"));
+  CHECK_THAT(error_of("{not json"), Catch::Contains("cfg.json") && Catch::Contains("not valid JSON"));
+  CHECK_THAT(error_of("[1, 2]"), Catch::Contains("top level"));
+  CHECK_THROWS_WITH(load_config("/nonexistent/cfg.json"), Catch::Contains("/nonexistent/cfg.json"));
+}

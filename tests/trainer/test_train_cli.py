@@ -1,0 +1,163 @@
+"""./build/train end to end: outputs, determinism, kill and resume, bad input, NaNs."""
+
+import json
+import os
+import subprocess
+
+import numpy as np
+import pytest
+
+import pendulum_core as pc
+
+SHORT = {
+    "agent": {"batch_size": 64, "buffer_size": 5000},
+    "train": {"total_steps": 3000, "learning_starts": 500, "eval_every": 1000, "eval_episodes": 2,
+              "eval_seconds": 10.0, "checkpoint_every": 1000},
+    "output": {"progress": False},
+}
+
+
+def run(train_exe, *args, cwd=None):
+    return subprocess.run([str(train_exe), *map(str, args)], capture_output=True, text=True, cwd=cwd, timeout=600)
+
+
+def write_config(path, overrides=None):
+    cfg = json.loads(json.dumps(SHORT))
+    for section, values in (overrides or {}).items():
+        cfg.setdefault(section, {}).update(values)
+    path.write_text(json.dumps(cfg))
+    return path
+
+
+def records(run_dir):
+    return [json.loads(line) for line in (run_dir / "log.jsonl").read_text().splitlines()]
+
+
+@pytest.fixture(scope="module")
+def smoke_run(train_exe, tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("smoke")
+    cfg = write_config(tmp / "cfg.json")
+    result = run(train_exe, "--config", cfg, "--run-dir", tmp / "run")
+    assert result.returncode == 0, result.stderr
+    return tmp / "run", result
+
+
+def test_smoke_run_writes_well_formed_outputs(smoke_run):
+    run_dir, result = smoke_run
+    for name in ("config.json", "log.jsonl", "timing.jsonl", "actor_best.txt", "actor_last.txt",
+                 "checkpoint.pt", "summary.json"):
+        assert (run_dir / name).is_file(), name
+    assert not list(run_dir.glob("*.tmp"))
+    recs = records(run_dir)
+    assert recs[0]["type"] == "reference" and recs[0]["survival"] == 1.0 and recs[0]["mean_cost"] > 0
+    evals = [r for r in recs if r["type"] == "eval"]
+    episodes = [r for r in recs if r["type"] == "episode"]
+    assert [e["step"] for e in evals] == [1000, 2000, 3000]
+    assert episodes and all(e["length"] >= 1 and e["return"] <= 0 for e in episodes)
+    assert all(0 <= e["survival"] <= 1 and np.isfinite(e["mean_cost"]) for e in evals)
+    # The resolved config is complete and the trainer's own dump parses to it.
+    cfg = json.loads((run_dir / "config.json").read_text())
+    assert cfg["train"]["total_steps"] == 3000 and cfg["env"]["filter_factor"] == 0.83
+    # The actor file drives the core from Python without torch.
+    actor = pc.load_mlp(str(run_dir / "actor_last.txt"))
+    assert actor.input_dim == 2 and actor.output_dim == 1 and actor.odd
+    tr = pc.simulate(pc.params_from_dict(cfg["env"]), policy=actor, duration=2.0)
+    assert np.all(np.abs(tr.action) <= 1.0)
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert summary["total_steps"] == 3000 and summary["peak_rss_mb"] > 0
+
+
+def test_same_config_same_log(train_exe, smoke_run, tmp_path):
+    run_dir, _ = smoke_run
+    cfg = write_config(tmp_path / "cfg.json")
+    result = run(train_exe, "--config", cfg, "--run-dir", tmp_path / "again")
+    assert result.returncode == 0, result.stderr
+    assert (tmp_path / "again" / "log.jsonl").read_bytes() == (run_dir / "log.jsonl").read_bytes()
+    assert (tmp_path / "again" / "actor_last.txt").read_bytes() == (run_dir / "actor_last.txt").read_bytes()
+    other = write_config(tmp_path / "other.json", {"train": {"seed": 1}})
+    result = run(train_exe, "--config", other, "--run-dir", tmp_path / "other")
+    assert result.returncode == 0, result.stderr
+    assert (tmp_path / "other" / "log.jsonl").read_bytes() != (run_dir / "log.jsonl").read_bytes()
+
+
+@pytest.mark.parametrize("kill_at", [1500, 2000])
+def test_killed_run_resumes_to_the_same_result(train_exe, smoke_run, tmp_path, kill_at):
+    run_dir, _ = smoke_run
+    cfg = write_config(tmp_path / "cfg.json")
+    killed = run(train_exe, "--config", cfg, "--run-dir", tmp_path / "run", "--kill-at-step", kill_at)
+    assert killed.returncode == 137
+    resumed = run(train_exe, "--resume", tmp_path / "run")
+    assert resumed.returncode == 0, resumed.stderr
+    assert "resuming" in resumed.stderr
+    assert (tmp_path / "run" / "log.jsonl").read_bytes() == (run_dir / "log.jsonl").read_bytes()
+    assert (tmp_path / "run" / "actor_last.txt").read_bytes() == (run_dir / "actor_last.txt").read_bytes()
+
+
+def test_prioritized_nstep_td3_options_run(train_exe, tmp_path):
+    cfg = write_config(tmp_path / "cfg.json", {
+        "agent": {"prioritized": True, "n_step": 3, "algorithm": "td3", "normalization": "layer",
+                  "grad_clip": 1.0, "exploration": "ou", "actor_weight_decay": 1e-4},
+        "env": {"observe_torque": True},
+        "train": {"total_steps": 2000},
+    })
+    killed = run(train_exe, "--config", cfg, "--run-dir", tmp_path / "run", "--kill-at-step", 1500)
+    assert killed.returncode == 137
+    resumed = run(train_exe, "--resume", tmp_path / "run")
+    assert resumed.returncode == 0, resumed.stderr
+    straight = run(train_exe, "--config", cfg, "--run-dir", tmp_path / "straight")
+    assert straight.returncode == 0, straight.stderr
+    assert (tmp_path / "run" / "log.jsonl").read_bytes() == (tmp_path / "straight" / "log.jsonl").read_bytes()
+    assert pc.load_mlp(str(tmp_path / "run" / "actor_last.txt")).input_dim == 3
+
+
+def _assert_clean_failure(result, *needles):
+    assert result.returncode == 2, result.stderr
+    lines = [line for line in result.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1, result.stderr
+    for needle in needles:
+        assert needle in lines[0], lines[0]
+
+
+def test_bad_input_fails_with_one_line_and_touches_nothing(train_exe, tmp_path):
+    cases = [
+        ({"agent": {"actor_lrr": 1e-3}}, ("agent.actor_lrr", "did you mean 'agent.actor_lr'")),
+        ({"train": {"total_steps": "many"}}, ("train.total_steps", "integer")),
+        ({"agent": {"gamma": 1.5}}, ("agent.gamma",)),
+        ({"env": {"filter_factor": 2.0}}, ("env.filter_factor",)),
+    ]
+    for i, (cfg, needles) in enumerate(cases):
+        path = tmp_path / f"bad{i}.json"
+        path.write_text(json.dumps(cfg))
+        result = run(train_exe, "--config", path, "--run-dir", tmp_path / f"run{i}")
+        _assert_clean_failure(result, *needles)
+        assert not (tmp_path / f"run{i}").exists()
+    _assert_clean_failure(run(train_exe, "--config", tmp_path / "missing.json"), "missing.json")
+    # An existing run directory is neither reused nor overwritten.
+    existing = tmp_path / "existing"
+    existing.mkdir()
+    (existing / "keep.txt").write_text("mine")
+    good = write_config(tmp_path / "good.json")
+    _assert_clean_failure(run(train_exe, "--config", good, "--run-dir", existing), "already exists", "--overwrite")
+    assert [p.name for p in existing.iterdir()] == ["keep.txt"]
+    _assert_clean_failure(run(train_exe, "--resume", tmp_path / "nowhere"), "nowhere")
+
+
+def test_dump_config_prints_every_default(train_exe):
+    result = run(train_exe, "--dump-config")
+    assert result.returncode == 0
+    cfg = json.loads(result.stdout)
+    assert set(cfg) == {"env", "agent", "train", "output"}
+    assert set(cfg["env"]) == set(pc.param_names())
+    assert cfg["agent"]["termination_penalty"] > 0
+
+
+def test_non_finite_losses_stop_the_run_and_keep_the_checkpoint(train_exe, tmp_path):
+    cfg = write_config(tmp_path / "cfg.json", {
+        "agent": {"critic_lr": 1e30, "actor_lr": 1e30, "reward_scale": 1e30},
+        "train": {"total_steps": 3000, "learning_starts": 1000, "checkpoint_every": 1000},
+    })
+    result = run(train_exe, "--config", cfg, "--run-dir", tmp_path / "run")
+    assert result.returncode == 3, result.stderr
+    assert "non-finite" in result.stderr
+    assert "Last good checkpoint: step 1000" in result.stderr
+    assert (tmp_path / "run" / "checkpoint.pt").is_file()
