@@ -40,6 +40,49 @@ std::vector<torch::Tensor> state_tensors(const MlpNet& net) {
 
 }  // namespace
 
+FusedAdam::FusedAdam(std::vector<torch::Tensor> params, double lr, double weight_decay)
+    : params_(std::move(params)), lr_(lr), weight_decay_(weight_decay) {
+  for (const auto& p : params_) {
+    exp_avgs_.push_back(torch::zeros_like(p));
+    exp_avg_sqs_.push_back(torch::zeros_like(p));
+    steps_.push_back(torch::zeros({}, torch::kFloat));
+  }
+}
+
+void FusedAdam::zero_grad() {
+  for (auto& p : params_) p.mutable_grad().reset();  // set to none, as PyTorch does by default
+}
+
+void FusedAdam::step() {
+  torch::NoGradGuard no_grad;
+  std::vector<torch::Tensor> grads;
+  grads.reserve(params_.size());
+  for (const auto& p : params_) grads.push_back(p.grad().defined() ? p.grad() : torch::zeros_like(p));
+  torch::_foreach_add_(steps_, 1);
+  at::_fused_adam_(params_, grads, exp_avgs_, exp_avg_sqs_, {}, steps_, lr_, 0.9, 0.999, weight_decay_, 1e-8,
+                   /*amsgrad=*/false, /*maximize=*/false);
+}
+
+void FusedAdam::save(torch::serialize::OutputArchive& archive) const {
+  for (std::size_t i = 0; i < params_.size(); ++i) {
+    archive.write("exp_avg" + std::to_string(i), exp_avgs_[i]);
+    archive.write("exp_avg_sq" + std::to_string(i), exp_avg_sqs_[i]);
+    archive.write("step" + std::to_string(i), steps_[i]);
+  }
+}
+
+void FusedAdam::load(torch::serialize::InputArchive& archive) {
+  torch::NoGradGuard no_grad;
+  for (std::size_t i = 0; i < params_.size(); ++i) {
+    for (auto [name, target] : {std::pair{"exp_avg", &exp_avgs_[i]}, std::pair{"exp_avg_sq", &exp_avg_sqs_[i]},
+                                std::pair{"step", &steps_[i]}}) {
+      torch::Tensor t;
+      archive.read(name + std::to_string(i), t);
+      target->copy_(t);
+    }
+  }
+}
+
 MlpNetImpl::MlpNetImpl(int in, const std::vector<int>& hidden, int out, const std::string& act,
                        const std::string& normalization, bool tanh_out, torch::Tensor scale, bool odd_)
     : activation(pendulum::activation_from_name(act)), tanh_output(tanh_out), odd(odd_) {
@@ -140,10 +183,8 @@ Agent::Agent(const Config& config, int obs_dim) : cfg_(config.agent), obs_dim_(o
   }
   copy_into(online_params_, target_params_);
   for (auto& net : target) net->eval();
-  actor_opt_ = std::make_unique<torch::optim::Adam>(
-      actor_->parameters(), torch::optim::AdamOptions(cfg_.actor_lr).weight_decay(cfg_.actor_weight_decay));
-  critic_opt_ = std::make_unique<torch::optim::Adam>(
-      critic_params_, torch::optim::AdamOptions(cfg_.critic_lr).weight_decay(cfg_.critic_weight_decay));
+  actor_opt_ = std::make_unique<FusedAdam>(actor_->parameters(), cfg_.actor_lr, cfg_.actor_weight_decay);
+  critic_opt_ = std::make_unique<FusedAdam>(critic_params_, cfg_.critic_lr, cfg_.critic_weight_decay);
 }
 
 torch::Tensor Agent::critic_value(MlpNet& critic, const torch::Tensor& obs, const torch::Tensor& action) {
@@ -194,17 +235,27 @@ UpdateStats Agent::update(const pendulum::TransitionBatch& b, pendulum::Rng& rng
   ++updates_;
   if (updates_ % (td3_ ? cfg_.policy_delay : 1) == 0) {
     for (auto& p : critic_params_) p.requires_grad_(false);  // gradients flow to the action only
-    const auto policy_action = actor_->forward(obs);
-    auto actor_loss = -critic_value(critic1_, obs, policy_action).mean();
-    // CAPS (Mysore et al. 2021): smooth in time and in state, which keeps the gains finite.
-    if (cfg_.smooth_temporal > 0) {
-      actor_loss = actor_loss + cfg_.smooth_temporal * (policy_action - actor_->forward(next_obs)).square().mean();
-    }
+    // One actor pass over [s; s'; s + e]: CAPS (Mysore et al. 2021) smooths the policy in
+    // time and in state, which keeps its gains finite.
+    std::vector<torch::Tensor> inputs{obs};
+    if (cfg_.smooth_temporal > 0) inputs.push_back(next_obs);
     if (cfg_.smooth_spatial > 0) {
       perturb_.resize(b.size * obs_dim_);
       for (auto& x : perturb_) x = static_cast<float>(cfg_.smooth_sigma * rng.normal());
-      const auto nearby = obs + col(perturb_, obs_dim_) / actor_->input_scale;
-      actor_loss = actor_loss + cfg_.smooth_spatial * (policy_action - actor_->forward(nearby)).square().mean();
+      inputs.push_back(obs + col(perturb_, obs_dim_) / actor_->input_scale);
+    }
+    const auto actions = actor_->forward(inputs.size() == 1 ? obs : torch::cat(inputs, 0));
+    const auto policy_action = actions.slice(0, 0, n);
+    auto actor_loss = -critic_value(critic1_, obs, policy_action).mean();
+    std::int64_t block = 1;
+    if (cfg_.smooth_temporal > 0) {
+      const auto next_action = actions.slice(0, block * n, (block + 1) * n);
+      actor_loss = actor_loss + cfg_.smooth_temporal * (policy_action - next_action).square().mean();
+      ++block;
+    }
+    if (cfg_.smooth_spatial > 0) {
+      const auto nearby_action = actions.slice(0, block * n, (block + 1) * n);
+      actor_loss = actor_loss + cfg_.smooth_spatial * (policy_action - nearby_action).square().mean();
     }
     actor_opt_->zero_grad();
     actor_loss.backward();

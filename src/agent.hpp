@@ -40,6 +40,22 @@ class MlpNetImpl : public torch::nn::Module {
 };
 TORCH_MODULE(MlpNet);
 
+// Adam (Kingma & Ba 2015) with L2 weight decay, one fused multi-tensor kernel per step
+// (at::_fused_adam_, as torch.optim.Adam(fused=True)): the per-parameter op chain of
+// torch::optim::Adam costs more than the arithmetic for networks this small.
+class FusedAdam {
+ public:
+  FusedAdam(std::vector<torch::Tensor> params, double lr, double weight_decay);
+  void zero_grad();
+  void step();
+  void save(torch::serialize::OutputArchive& archive) const;
+  void load(torch::serialize::InputArchive& archive);
+
+ private:
+  std::vector<torch::Tensor> params_, exp_avgs_, exp_avg_sqs_, steps_;
+  double lr_, weight_decay_;
+};
+
 struct UpdateStats {
   double critic_loss = 0.0;
   double actor_loss = 0.0;  // of the last actor update
@@ -75,7 +91,7 @@ class Agent {
   bool td3_;
   MlpNet actor_{nullptr}, actor_target_{nullptr};
   MlpNet critic1_{nullptr}, critic1_target_{nullptr}, critic2_{nullptr}, critic2_target_{nullptr};
-  std::unique_ptr<torch::optim::Adam> actor_opt_, critic_opt_;
+  std::unique_ptr<FusedAdam> actor_opt_, critic_opt_;
   std::vector<torch::Tensor> online_params_, target_params_, critic_params_;
   std::int64_t updates_ = 0;
   std::vector<float> noise_;    // target-policy smoothing draws

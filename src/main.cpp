@@ -1,6 +1,8 @@
 // ./build/train --config cfg.json [--run-dir DIR] [--overwrite]
 // ./build/train --resume RUN_DIR
 // ./build/train --dump-config
+#include <malloc.h>
+
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -36,6 +38,10 @@ int usage_error(const std::string& msg) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Mini-batch tensors of 64-256 KiB are allocated and freed every update; glibc would
+  // serve each from a fresh mmap and page-fault it in. Keep them on the heap instead.
+  mallopt(M_MMAP_THRESHOLD, 64 << 20);
+  mallopt(M_TRIM_THRESHOLD, 256 << 20);
   std::vector<std::string> args(argv + 1, argv + argc);
   std::string config_path, run_dir, resume_dir;
   bool overwrite = false, dump = false;
