@@ -285,13 +285,19 @@ PYBIND11_MODULE(_core, m) {
              return obs;
            })
       .def("reset",
-           [](BatchEnvironment& b, std::uint64_t seed) {
-             b.reset(seed);
+           [](BatchEnvironment& b, py::object seed) {
+             if (seed.is_none()) {
+               b.redraw();
+             } else {
+               b.reset(seed.cast<std::uint64_t>());
+             }
              py::array_t<double> obs({b.size(), b.observation_dim()});
              b.observe(obs.mutable_data());
              return obs;
            },
-           py::arg("seed"), "Reseed environment i with seed + i; returns observations (n, obs_dim).")
+           py::arg("seed") = py::none(),
+           "Reseed environment i with seed + i (or, with no seed, draw from the continuing streams); "
+           "returns observations (n, obs_dim).")
       .def("reset_one", &BatchEnvironment::reset_one, py::arg("index"), py::arg("seed"))
       .def("step",
            [](BatchEnvironment& b, py::handle actions) {

@@ -49,6 +49,10 @@ class BatchEnvironment {
   void reset(std::uint64_t seed) {
     for (int i = 0; i < size(); ++i) reset_one(i, seed + static_cast<std::uint64_t>(i));
   }
+  // Draw every initial state from the continuing streams (no reseed).
+  void redraw() {
+    for (int i = 0; i < size(); ++i) states_[i] = model_.initial_state(rngs_[i]);
+  }
   void reset_one(int i, std::uint64_t seed) {
     rngs_.at(i).reseed(seed);
     states_[i] = model_.initial_state(rngs_[i]);

@@ -36,3 +36,7 @@ __all__ = [
     "simulate",
 ]
 __version__ = "0.1.0"
+
+from . import gym_env as _gym_env
+
+_gym_env.register()
