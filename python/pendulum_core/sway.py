@@ -8,7 +8,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import integrate, signal
+from scipy import integrate, signal, stats
 
 CHI2_95_2DOF = 5.991464547107979  # 95% point of chi-square with 2 dof (2.4478^2)
 
@@ -106,12 +106,33 @@ def planar_measures(ap_mm, ml_mm, fs: float) -> PlanarMeasures:
     return PlanarMeasures(path, path / (ap.size / fs), area)
 
 
-def welch_psd(x_mm, fs: float) -> Spectrum:
-    """Welch PSD of the linearly detrended signal: Hann window of nfft = round(N/2), 50% overlap."""
+def prediction_ellipse_area(ap, ml, confidence: float = 0.95) -> float:
+    """Area of the prediction ellipse that holds a new sample with `confidence`, from the
+    F distribution (Schubert & Kirchner 2014; the convention of the HBEDB tables):
+    pi * F(2, n-2) * 2 (n-1)(n+1) / (n (n-2)) * sqrt(l1 l2), l = eigenvalues of cov (ddof 1)."""
+    ap, ml = _as_signal(ap, "ap"), _as_signal(ml, "ml")
+    n = ap.size
+    eig = np.linalg.eigvalsh(np.cov(ap - ap.mean(), ml - ml.mean(), ddof=1))
+    k = stats.f.ppf(confidence, 2, n - 2) * (n - 1) * 2 * (n + 1) / (n * (n - 2))
+    return float(np.pi * k * np.sqrt(max(eig[0], 0.0) * max(eig[1], 0.0)))
+
+
+def welch_psd(x_mm, fs: float, *, nperseg: int | None = None, noverlap: int | None = None,
+              detrend: str = "linear") -> Spectrum:
+    """Welch PSD, by default as metrics.md defines it: linear detrend, Hann window of
+    nfft = round(N/2), 50% overlap, one-sided density."""
     x, fs = _as_signal(x_mm), _check_fs(fs)
-    nfft = int(round(x.size / 2))
-    f, p = signal.welch(x, fs, window="hann", nperseg=nfft, noverlap=nfft // 2, detrend="linear")
+    nfft = int(round(x.size / 2)) if nperseg is None else int(nperseg)
+    overlap = nfft // 2 if noverlap is None else int(noverlap)
+    f, p = signal.welch(x, fs, window="hann", nperseg=nfft, noverlap=overlap, detrend=detrend)
     return Spectrum(f, p)
+
+
+def mean_frequency(spectrum: Spectrum, f_max_hz: float | None = None) -> float:
+    """Power-weighted mean frequency trapz(f P) / trapz(P) over 0 <= f <= f_max_hz (all by default)."""
+    f, p = spectrum.f_hz, spectrum.psd_mm2_hz
+    band = np.ones(f.size, dtype=bool) if f_max_hz is None else f <= f_max_hz
+    return float(integrate.trapezoid(f[band] * p[band], f[band]) / integrate.trapezoid(p[band], f[band]))
 
 
 def spectral_measures(spectrum: Spectrum, f_max_hz: float = 5.0) -> SpectralMeasures:

@@ -1,0 +1,211 @@
+"""Readers for real quiet-standing recordings (../shared/data, see its README):
+
+- Human Balance Evaluation Database trials (Santos & Duarte 2016): tab-separated text,
+  plain or gzipped, with Time[s], COPx[cm] (AP) and COPy[cm] (ML);
+- its metadata tables (trials.csv, comma-separated; BDSinfoCOP.txt, tab-separated);
+- the BMC whole-body COM trajectory (postureData.txt, CSV in metres, X = AP, Z = ML).
+
+Malformed input raises DataError naming the file and the problem."""
+
+from __future__ import annotations
+
+import csv
+import gzip
+import io
+import pathlib
+from dataclasses import dataclass
+
+import numpy as np
+
+MIN_ROWS = 200  # 2 s at 100 Hz: below this no sway measure means much
+
+
+class DataError(ValueError):
+    """A recording or table that cannot be read as what it claims to be."""
+
+
+@dataclass(frozen=True)
+class CopTrial:
+    """One force-plate trial, COP with its mean removed (the plate offset), in mm."""
+
+    name: str
+    fs_hz: float
+    t_s: np.ndarray  # (n,)
+    ap_mm: np.ndarray  # (n,) anterior-posterior
+    ml_mm: np.ndarray  # (n,) medio-lateral
+    subject: int | None = None
+    vision: str | None = None  # "Open" or "Closed"
+    surface: str | None = None  # "Firm" or "Foam"
+    age_group: str | None = None  # "Young" or "Old"
+
+
+@dataclass(frozen=True)
+class ComTrajectory:
+    """Whole-body centre of mass, mean removed, in mm."""
+
+    name: str
+    fs_hz: float
+    t_s: np.ndarray
+    ap_mm: np.ndarray
+    ml_mm: np.ndarray
+
+
+def _read_text(path: pathlib.Path) -> str:
+    try:
+        raw = path.read_bytes()
+    except OSError as e:
+        raise DataError(f"{path}: cannot be read ({e.strerror or e})") from None
+    if raw[:2] == b"\x1f\x8b":
+        try:
+            raw = gzip.decompress(raw)
+        except (OSError, EOFError, gzip.BadGzipFile) as e:
+            raise DataError(f"{path}: unreadable gzip data ({e})") from None
+    elif path.suffix == ".gz":
+        raise DataError(f"{path}: named .gz but is not gzip data")
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise DataError(f"{path}: not UTF-8 text ({e})") from None
+
+
+def _numeric_columns(path: pathlib.Path, text: str, delimiter: str, wanted: list[str]) -> dict[str, np.ndarray]:
+    lines = text.splitlines()
+    if not lines:
+        raise DataError(f"{path}: empty file")
+    header = [h.strip() for h in lines[0].split(delimiter)]
+    missing = [w for w in wanted if w not in header]
+    if missing:
+        raise DataError(f"{path}: missing column(s) {missing}; the header has {header}")
+    rows = [line for line in lines[1:] if line.strip()]
+    if len(rows) < MIN_ROWS:
+        raise DataError(f"{path}: only {len(rows)} data rows, at least {MIN_ROWS} needed")
+    index = [header.index(w) for w in wanted]
+    out = np.empty((len(rows), len(wanted)))
+    for r, line in enumerate(rows):
+        fields = line.split(delimiter)
+        if len(fields) != len(header):
+            raise DataError(f"{path}: row {r + 2} has {len(fields)} fields, the header {len(header)}")
+        for c, i in enumerate(index):
+            try:
+                out[r, c] = float(fields[i])
+            except ValueError:
+                raise DataError(f"{path}: row {r + 2}, column {wanted[c]}: not a number ({fields[i]!r})") from None
+    bad = ~np.isfinite(out)
+    if bad.any():
+        r, c = np.argwhere(bad)[0]
+        raise DataError(f"{path}: row {r + 2}, column {wanted[c]} is {out[r, c]} (NaN or infinite)")
+    return {w: out[:, c] for c, w in enumerate(wanted)}
+
+
+def _sampling_rate(path: pathlib.Path, t: np.ndarray) -> float:
+    dt = np.diff(t)
+    step = float(np.median(dt))
+    if not step > 0:
+        raise DataError(f"{path}: time column does not increase")
+    worst = int(np.argmax(np.abs(dt - step)))
+    if abs(dt[worst] - step) > 1e-6 + 1e-3 * step:
+        raise DataError(f"{path}: time column is not uniform: step {dt[worst]:.6g} s at row {worst + 3}, "
+                        f"the median step is {step:.6g} s")
+    return 1.0 / step
+
+
+def load_hbedb_trial(path, metadata: "HbedbTable | None" = None) -> CopTrial:
+    """Read one BDSnnnnn.txt[.gz] trial; with `metadata`, fill in subject and condition."""
+    path = pathlib.Path(path)
+    cols = _numeric_columns(path, _read_text(path), "\t", ["Time[s]", "COPx[cm]", "COPy[cm]"])
+    t = cols["Time[s]"]
+    fs = _sampling_rate(path, t)
+    ap = cols["COPx[cm]"] * 10.0
+    ml = cols["COPy[cm]"] * 10.0
+    name = path.name.split(".")[0]
+    info = metadata.row(name) if metadata is not None else {}
+    return CopTrial(
+        name=name, fs_hz=fs, t_s=t, ap_mm=ap - ap.mean(), ml_mm=ml - ml.mean(),
+        subject=info.get("subject"), vision=info.get("vision"), surface=info.get("surface"),
+        age_group=info.get("age_group"),
+    )
+
+
+@dataclass(frozen=True)
+class HbedbTable:
+    """The dataset's per-trial metadata and its own COP values. Arrays of shape (trials,)."""
+
+    path: pathlib.Path
+    trial: np.ndarray  # str, "BDS00001"
+    subject: np.ndarray  # int
+    vision: np.ndarray  # str, Open/Closed
+    surface: np.ndarray  # str, Firm/Foam
+    age_group: np.ndarray  # str, Young/Old
+    age_years: np.ndarray
+    cop_area_cm2: np.ndarray  # 95% prediction ellipse (F distribution)
+    cop_velocity_cm_s: np.ndarray  # resultant mean speed
+    cop_mean_frequency_hz: np.ndarray  # power-weighted mean frequency of AP and ML
+
+    def row(self, trial: str) -> dict:
+        hits = np.flatnonzero(self.trial == trial)
+        if hits.size == 0:
+            return {}
+        i = hits[0]
+        return dict(subject=int(self.subject[i]), vision=str(self.vision[i]), surface=str(self.surface[i]),
+                    age_group=str(self.age_group[i]))
+
+    def select(self, *, age_group: str | None = None, vision: str | None = None,
+               surface: str | None = "Firm") -> np.ndarray:
+        """Boolean mask of the trials in a group."""
+        mask = np.ones(self.trial.size, dtype=bool)
+        for values, wanted in ((self.age_group, age_group), (self.vision, vision), (self.surface, surface)):
+            if wanted is not None:
+                mask &= values == wanted
+        return mask
+
+
+_TABLE_COLUMNS = {
+    "Trial": "trial", "Subject": "subject", "Vision": "vision", "Surface": "surface", "AgeGroup": "age_group",
+    "Age": "age_years", "COParea": "cop_area_cm2", "COPvelo": "cop_velocity_cm_s",
+    "COPmfreq": "cop_mean_frequency_hz",
+}
+
+
+def load_hbedb_metadata(path) -> HbedbTable:
+    """Read trials.csv (comma) or BDSinfoCOP.txt (tab)."""
+    path = pathlib.Path(path)
+    text = _read_text(path)
+    first = text.split("\n", 1)[0]
+    delimiter = "\t" if first.count("\t") > first.count(",") else ","
+    reader = csv.DictReader(io.StringIO(text), delimiter=delimiter)
+    missing = [c for c in _TABLE_COLUMNS if c not in (reader.fieldnames or [])]
+    if missing:
+        raise DataError(f"{path}: missing column(s) {missing}")
+    values: dict[str, list] = {v: [] for v in _TABLE_COLUMNS.values()}
+    for n, row in enumerate(reader, 2):
+        for col, field in _TABLE_COLUMNS.items():
+            cell = (row.get(col) or "").strip()
+            if field in ("trial", "vision", "surface", "age_group"):
+                values[field].append(cell)
+                continue
+            try:
+                values[field].append(float(cell) if cell else np.nan)
+            except ValueError:
+                raise DataError(f"{path}: line {n}, column {col}: not a number ({cell!r})") from None
+    if not values["trial"]:
+        raise DataError(f"{path}: no rows")
+    arrays = {k: np.array(v) for k, v in values.items()}
+    arrays["subject"] = arrays["subject"].astype(int)
+    return HbedbTable(path=path, **arrays)
+
+
+def load_com_trajectory(path) -> ComTrajectory:
+    """Read postureData.txt[.gz]: COG_X (AP) and COG_Z (ML) in m -> mm, mean removed."""
+    path = pathlib.Path(path)
+    cols = _numeric_columns(path, _read_text(path), ",", ["Time", "COG_X", "COG_Z"])
+    fs = _sampling_rate(path, cols["Time"])
+    ap, ml = cols["COG_X"] * 1e3, cols["COG_Z"] * 1e3
+    return ComTrajectory(path.name.split(".")[0], fs, cols["Time"], ap - ap.mean(), ml - ml.mean())
+
+
+def hbedb_trial_files(data_dir) -> list[pathlib.Path]:
+    """The trial files under DATA/hbedb/trials, sorted."""
+    trials = pathlib.Path(data_dir) / "hbedb" / "trials"
+    if not trials.is_dir():
+        raise DataError(f"{trials}: no such directory (expected DATA/hbedb/trials/BDSnnnnn.txt[.gz])")
+    return sorted(p for p in trials.iterdir() if p.name.startswith("BDS"))
