@@ -59,7 +59,7 @@ void FusedAdam::step() {
   grads.reserve(params_.size());
   for (const auto& p : params_) grads.push_back(p.grad().defined() ? p.grad() : torch::zeros_like(p));
   torch::_foreach_add_(steps_, 1);
-  at::_fused_adam_(params_, grads, exp_avgs_, exp_avg_sqs_, {}, steps_, lr_, 0.9, 0.999, weight_decay_, 1e-8,
+  at::_fused_adam_(params_, grads, exp_avgs_, exp_avg_sqs_, {}, steps_, lr_ * lr_factor_, 0.9, 0.999, weight_decay_, 1e-8,
                    /*amsgrad=*/false, /*maximize=*/false);
 }
 

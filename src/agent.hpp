@@ -48,12 +48,14 @@ class FusedAdam {
   FusedAdam(std::vector<torch::Tensor> params, double lr, double weight_decay);
   void zero_grad();
   void step();
+  void set_lr_factor(double f) { lr_factor_ = f; }  // multiplies the base learning rate
   void save(torch::serialize::OutputArchive& archive) const;
   void load(torch::serialize::InputArchive& archive);
 
  private:
   std::vector<torch::Tensor> params_, exp_avgs_, exp_avg_sqs_, steps_;
   double lr_, weight_decay_;
+  double lr_factor_ = 1.0;
 };
 
 struct UpdateStats {
@@ -73,6 +75,11 @@ class Agent {
 
   // One gradient update from a mini-batch; writes |TD errors| into td_abs when given.
   UpdateStats update(const pendulum::TransitionBatch& batch, pendulum::Rng& rng, std::vector<double>* td_abs);
+  // Scales both learning rates (the schedule's value at this point of training).
+  void set_lr_factor(double f) {
+    actor_opt_->set_lr_factor(f);
+    critic_opt_->set_lr_factor(f);
+  }
 
   // The actor as a core MLP: acting and evaluation run in Eigen, without torch.
   pendulum::Mlp export_actor() const { return actor_->to_core(); }

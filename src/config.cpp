@@ -21,6 +21,7 @@ void agent_fields(F&& f) {
   f("odd_actor", &AgentConfig::odd_actor);
   f("actor_lr", &AgentConfig::actor_lr);
   f("critic_lr", &AgentConfig::critic_lr);
+  f("lr_schedule", &AgentConfig::lr_schedule);
   f("actor_weight_decay", &AgentConfig::actor_weight_decay);
   f("critic_weight_decay", &AgentConfig::critic_weight_decay);
   f("gamma", &AgentConfig::gamma);
@@ -202,6 +203,8 @@ void validate(const Config& c) {
           "relu, tanh, elu or leaky_relu, got \"" + a.activation + "\"");
   require(one_of(a.normalization, {"none", "layer", "batch"}), "agent.normalization",
           "none, layer or batch, got \"" + a.normalization + "\"");
+  require(one_of(a.lr_schedule, {"constant", "linear"}), "agent.lr_schedule",
+          "constant or linear, got \"" + a.lr_schedule + "\"");
   require(one_of(a.exploration, {"gaussian", "ou"}), "agent.exploration",
           "gaussian or ou, got \"" + a.exploration + "\"");
   for (const auto* hidden : {&a.actor_hidden, &a.critic_hidden}) {

@@ -13,28 +13,29 @@
 namespace trainer {
 
 struct AgentConfig {
-  std::string algorithm = "td3";             // "ddpg" or "td3" (twin critics, smoothing, delay)
+  std::string algorithm = "ddpg";            // "ddpg" or "td3" (twin critics, smoothing, delay)
   std::vector<int> actor_hidden = {64, 64};  // hidden layer widths of the actor, units
   std::vector<int> critic_hidden = {64, 64}; // hidden layer widths of the critic, units
   std::string activation = "relu";           // hidden activation: relu, tanh, elu, leaky_relu
   std::string normalization = "none";        // per hidden layer: none, layer or batch
   bool odd_actor = true;                     // actor is antisymmetric, pi(-s) = -pi(s): the body's mirror symmetry
-  double actor_lr = 1e-3;                    // Adam learning rate of the actor, 1/update
+  double actor_lr = 1e-4;                    // Adam learning rate of the actor, 1/update
   double critic_lr = 1e-3;                   // Adam learning rate of the critic, 1/update
+  std::string lr_schedule = "linear";       // "constant", or "linear": both rates fall linearly to 0 at total_steps
   double actor_weight_decay = 0.0;           // L2 weight decay of the actor, dimensionless
   double critic_weight_decay = 0.0;          // L2 weight decay of the critic, dimensionless
   double gamma = 0.98;                       // discount per step, dimensionless
   double tau = 0.005;                        // soft target update rate, dimensionless
   int batch_size = 256;                      // mini-batch size, transitions
   std::int64_t buffer_size = 1000000;        // replay capacity, transitions
-  int n_step = 1;                            // n of n-step returns, steps
+  int n_step = 5;                            // n of n-step returns, steps
   bool prioritized = false;                  // proportional prioritized replay
   double per_alpha = 0.6;                    // priority exponent alpha, dimensionless
   double per_beta0 = 0.4;                    // initial importance exponent beta (annealed to 1), dimensionless
   double per_eps = 1e-6;                     // priority offset eps, in TD-error units
   double grad_clip = 0.0;                    // max gradient L2 norm per network, 0 = off
-  std::string exploration = "gaussian";      // action noise: gaussian or ou
-  double exploration_sigma = 0.1;            // action-noise scale, in action units [-1, 1]
+  std::string exploration = "ou";            // action noise: gaussian or ou
+  double exploration_sigma = 0.2;            // action-noise scale, in action units [-1, 1]
   double ou_theta = 0.15;                    // OU mean reversion, 1/time unit
   double ou_dt = 0.01;                       // OU time step, time units
   int policy_delay = 2;                      // critic updates per actor update (td3), updates

@@ -341,6 +341,9 @@ class Trainer {
     const auto& a = cfg_.agent;
     const std::size_t stored = a.prioritized ? per_.size() : uniform_.size();
     if (stored < static_cast<std::size_t>(a.batch_size)) return;
+    if (a.lr_schedule == "linear") {
+      agent_.set_lr_factor(1.0 - static_cast<double>(step_) / static_cast<double>(cfg_.train.total_steps));
+    }
     UpdateStats s;
     if (a.prioritized) {
       const double beta = pendulum::annealed_beta(a.per_beta0, step_, cfg_.train.total_steps);

@@ -161,3 +161,9 @@ def test_non_finite_losses_stop_the_run_and_keep_the_checkpoint(train_exe, tmp_p
     assert "non-finite" in result.stderr
     assert "Last good checkpoint: step 1000" in result.stderr
     assert (tmp_path / "run" / "checkpoint.pt").is_file()
+
+
+def test_shipped_default_config_is_the_dump(train_exe):
+    import pathlib
+    shipped = pathlib.Path(__file__).resolve().parents[2] / "configs" / "default.json"
+    assert json.loads(shipped.read_text()) == json.loads(run(train_exe, "--dump-config").stdout)

@@ -1,0 +1,131 @@
+"""Figures for the report. Each function takes analysis results and returns a matplotlib
+Figure; nothing here reads or writes files."""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")  # figures are written to files; no display needed
+import matplotlib.pyplot as plt
+import numpy as np
+
+from .reference import ReferenceTable
+from .simulation import Trajectory
+from .sway import Spectrum, lowpass, spectral_measures
+
+MODEL, HUMAN, PD, BAND = "#1f4e9c", "#c0392b", "#7f8c8d", "#f5b7b1"
+
+
+def sway_traces(model: Trajectory, *, t_skip_s: float = 5.0, seconds: float = 30.0,
+                human_cop_mm: np.ndarray | None = None, human_com_mm: np.ndarray | None = None,
+                human_fs: float = 100.0, human_label: str = "") :
+    """Model COP and COM (mm) over `seconds`, beside a real person's, on one scale (thesis Fig. 5.1, 4.3)."""
+    fs = model.fs
+    k0, k1 = int(t_skip_s * fs), int((t_skip_s + seconds) * fs)
+    t = model.t[k0:k1] - model.t[k0]
+    cop = model.cop[k0:k1] * 1e3
+    rows = 2 if human_cop_mm is not None else 1
+    fig, axes = plt.subplots(rows, 1, figsize=(10, 3.2 * rows), sharex=True, sharey=True, squeeze=False)
+    ax = axes[0, 0]
+    ax.plot(t, cop - cop.mean(), color=MODEL, alpha=0.25, lw=0.6, label="COP, raw")
+    filtered = lowpass(model.cop * 1e3, fs)[k0:k1]
+    ax.plot(t, filtered - filtered.mean(), color=MODEL, lw=1.0, label="COP, 10 Hz low-pass")
+    com = model.com[k0:k1] * 1e3
+    ax.plot(t, com - com.mean(), color="black", lw=1.2, label="COM")
+    ax.set_title("Model")
+    ax.set_ylabel("AP position (mm)")
+    ax.legend(loc="upper right", fontsize=8, ncol=3)
+    if human_cop_mm is not None:
+        ax = axes[1, 0]
+        n = min(int(seconds * human_fs), human_cop_mm.size)
+        th = np.arange(n) / human_fs
+        ax.plot(th, human_cop_mm[:n] - human_cop_mm[:n].mean(), color=HUMAN, lw=1.0, label="COP (force plate)")
+        if human_com_mm is not None:
+            m = min(n, human_com_mm.size)
+            ax.plot(th[:m], human_com_mm[:m] - human_com_mm[:m].mean(), color="black", lw=1.2,
+                    label="COM (motion capture, another person)")
+        ax.set_title(f"Real person{': ' + human_label if human_label else ''}")
+        ax.set_ylabel("AP position (mm)")
+        ax.legend(loc="upper right", fontsize=8, ncol=2)
+    axes[-1, 0].set_xlabel("time (s)")
+    lim = np.percentile(np.abs(filtered - filtered.mean()), 99.5) * 1.6
+    if human_cop_mm is not None:
+        lim = max(lim, np.abs(human_cop_mm).max() * 1.2)
+    axes[0, 0].set_ylim(-lim, lim)
+    fig.tight_layout()
+    return fig
+
+
+def psd_against_reference(model: Spectrum, reference: ReferenceTable, *, pd: Spectrum | None = None,
+                          f_max_hz: float = 5.0):
+    """Model COP PSD against the group's median and 5-95% band; model F50 and F80 marked."""
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    spec = reference.spectrum
+    if spec is not None:
+        band = spec.f_hz > 0
+        ax.fill_between(spec.f_hz[band], spec.p5[band], spec.p95[band], color=BAND, alpha=0.6,
+                        label=f"{reference.group}: 5-95% ({spec.n_subjects} subjects)")
+        ax.plot(spec.f_hz[band], spec.p50[band], color=HUMAN, lw=1.5, label="group median")
+    keep = (model.f_hz > 0) & (model.f_hz <= f_max_hz)
+    ax.plot(model.f_hz[keep], model.psd_mm2_hz[keep], color=MODEL, lw=1.5, label="model COP")
+    if pd is not None:
+        k = (pd.f_hz > 0) & (pd.f_hz <= f_max_hz)
+        ax.plot(pd.f_hz[k], pd.psd_mm2_hz[k], color=PD, lw=1.0, ls="--", label="PD reference controller")
+    m = spectral_measures(model, f_max_hz)
+    for f, name in ((m.f50_hz, "F50"), (m.f80_hz, "F80")):
+        ax.axvline(f, color=MODEL, ls=":", lw=1)
+        ax.text(f, 0.02, f" model {name} {f:.2f} Hz", rotation=90, va="bottom",
+                fontsize=8, color=MODEL, transform=ax.get_xaxis_transform())
+    ax.set_yscale("log")
+    ax.set_xscale("log")
+    ax.set_xlim(model.f_hz[1] if model.f_hz.size > 1 else 0.01, f_max_hz)
+    ax.set_xlabel("frequency (Hz)")
+    ax.set_ylabel("AP COP PSD (mm$^2$/Hz)")
+    ax.legend(fontsize=8, loc="lower left")
+    ax.set_title("COP power spectral density (Welch)")
+    fig.tight_layout()
+    return fig
+
+
+def torque_and_velocity(model: Trajectory, *, t_skip_s: float = 5.0, seconds: float = 10.0):
+    """Controller and applied torque, and angular velocity, over time (thesis Fig. 5.2, 5.4, 5.5)."""
+    fs = model.fs
+    k0, k1 = int(t_skip_s * fs), int((t_skip_s + seconds) * fs)
+    t = model.t[k0:k1]
+    fig, axes = plt.subplots(2, 1, figsize=(10, 5.5), sharex=True)
+    axes[0].plot(t, model.tau[k0:k1], color=PD, lw=0.6, label="applied torque tau (noisy, filtered)")
+    axes[0].plot(t, model.tau_nc[k0:k1], color=MODEL, lw=1.2, label="controller torque tau_nc")
+    axes[0].set_ylabel("ankle torque (N m)")
+    axes[0].legend(fontsize=8, loc="upper right")
+    axes[1].plot(t, model.omega[k0:k1], color="black", lw=1.0)
+    axes[1].set_ylabel("angular velocity (rad/s)")
+    axes[1].set_xlabel("time (s)")
+    fig.tight_layout()
+    return fig
+
+
+def learning_curves(episodes: list[dict], evals: list[dict], reference: dict | None = None):
+    """Episode returns, and per evaluation the survival and the mean cost, against env steps."""
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.6))
+    if episodes:
+        steps = np.array([e["step"] for e in episodes])
+        ret = np.array([e["return"] for e in episodes])
+        axes[0].plot(steps, -ret, ".", color=MODEL, ms=3)
+        axes[0].set_yscale("log")
+    axes[0].set_title("training episodes: cost (-return)")
+    if evals:
+        steps = np.array([e["step"] for e in evals])
+        axes[1].plot(steps, [e["survival"] for e in evals], "o-", color=MODEL)
+        axes[2].plot(steps, [e["mean_cost"] for e in evals], "o-", color=MODEL, label="policy")
+    if reference:
+        axes[2].axhline(reference["mean_cost"], color=PD, ls="--", label="PD reference")
+        axes[2].axhline(3 * reference["mean_cost"], color=PD, ls=":", label="3x PD")
+    axes[1].set_ylim(-0.05, 1.05)
+    axes[1].set_title("evaluation: survival fraction")
+    axes[2].set_yscale("log")
+    axes[2].set_title("evaluation: mean cost per step")
+    axes[2].legend(fontsize=8)
+    for ax in axes:
+        ax.set_xlabel("env steps")
+    fig.tight_layout()
+    return fig

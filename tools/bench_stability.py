@@ -1,0 +1,100 @@
+#!/usr/bin/env python3
+"""Train a config for several seeds and summarise stability: the cost of every evaluation
+against the PD reference, the final and best policies, the largest excursion, the time to
+the first policy within 3x PD, and chatter (median frequency of the controller torque).
+
+Usage: python tools/bench_stability.py configs/thesis.json [--seeds 0 1 2 3 4] [--jobs 2]
+       [--eval-every 1000] [--out runs/stability]"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import pathlib
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+
+import pendulum_core as pc
+from pendulum_core.runs import load_run
+from pendulum_core.sway import spectral_measures, welch_psd
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+
+
+def f50(x, fs):
+    return spectral_measures(welch_psd(x, fs), f_max_hz=fs / 2).f50_hz
+
+
+def chatter(params, actor, seeds=range(100, 103)):
+    """Median frequency (Hz) of tau_nc and of raw COP over 60 s runs, after 5 s."""
+    tau, cop = [], []
+    for s in seeds:
+        tr = pc.simulate(params, policy=actor, duration=60, seed=s)
+        if not tr.terminated:
+            tau.append(f50(tr.tau_nc[500:], tr.fs))
+            cop.append(f50(tr.cop[500:], tr.fs))
+    return (float(np.median(tau)), float(np.median(cop))) if tau else (float("nan"),) * 2
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("config")
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--eval-every", type=int, default=1000)
+    ap.add_argument("--out", default=str(ROOT / "runs" / "stability"))
+    ap.add_argument("--train", default=str(ROOT / "build" / "train"))
+    args = ap.parse_args()
+    base = json.loads(pathlib.Path(args.config).read_text())
+    out = pathlib.Path(args.out) / pathlib.Path(args.config).stem
+    out.mkdir(parents=True, exist_ok=True)
+
+    def train(seed):
+        cfg = json.loads(json.dumps(base))
+        cfg.setdefault("train", {}).update(seed=seed, eval_every=args.eval_every)
+        cfg.setdefault("output", {}).update(progress=False)
+        path = out / f"seed{seed}.json"
+        path.write_text(json.dumps(cfg))
+        subprocess.run([args.train, "--config", str(path), "--run-dir", str(out / f"seed{seed}"), "--overwrite"],
+                       check=True, capture_output=True)
+        return seed
+
+    with ThreadPoolExecutor(args.jobs) as pool:
+        for seed in pool.map(train, args.seeds):
+            print(f"seed {seed} trained", file=sys.stderr)
+
+    pd = pc.pd_reference(pc.Params())
+    pd_tau, pd_cop = chatter(pc.Params(), pd)
+    print(f"config {args.config}; evaluation every {args.eval_every} steps (5 episodes of 60 s)")
+    print(f"PD reference: tau_nc F50 {pd_tau:.2f} Hz, raw COP F50 {pd_cop:.1f} Hz")
+    print(f"{'seed':>4s} {'final':>7s} {'best':>6s} {'worst after 1st<3x':>19s} {'evals>3x':>8s} "
+          f"{'t to <3x':>9s} {'survive':>7s} {'tau F50':>8s} {'COP F50':>8s}   cost/PD per evaluation")
+    summary = []
+    for seed in args.seeds:
+        run = load_run(out / f"seed{seed}")
+        ratios = np.array([e["cost_vs_pd"] for e in run.evals])
+        survival = np.array([e["survival"] for e in run.evals])
+        timing = [json.loads(line) for line in (run.path / "timing.jsonl").read_text().splitlines()]
+        wall = {t["step"]: t["wall_s"] for t in timing}
+        good = np.flatnonzero(ratios < 3)
+        first = int(good[0]) if good.size else None
+        t_first = wall.get(run.evals[first]["step"]) if first is not None else float("nan")
+        worst = float(ratios[first:].max()) if first is not None else float("nan")
+        tau_f50, cop_f50 = chatter(run.params, run.actor)
+        row = dict(seed=seed, final=float(ratios[-1]), best=float(ratios.min()), worst_after_first=worst,
+                   evals_above_3x=int((ratios[first:] >= 3).sum()) if first is not None else len(ratios),
+                   seconds_to_within_3x=t_first, final_survival=float(survival[-1]), tau_f50_hz=tau_f50,
+                   cop_f50_hz=cop_f50, curve=ratios.round(3).tolist())
+        summary.append(row)
+        print(f"{seed:4d} {row['final']:7.2f} {row['best']:6.2f} {worst:19.1f} {row['evals_above_3x']:8d} "
+              f"{t_first:8.1f}s {row['final_survival']:7.2f} {tau_f50:7.2f}  {cop_f50:7.1f}   "
+              + " ".join(f"{r:.2g}" for r in ratios))
+    (out / "summary.json").write_text(json.dumps(dict(config=args.config, pd_tau_f50_hz=pd_tau,
+                                                      pd_cop_f50_hz=pd_cop, runs=summary), indent=1))
+
+
+if __name__ == "__main__":
+    main()
