@@ -15,15 +15,18 @@ torch::Tensor activate(pendulum::Activation a, const torch::Tensor& x) {
   }
 }
 
+// Parameters are contiguous float32 on the CPU: read them in place, without torch ops
+// (the actor is exported after every actor update, for acting).
 Eigen::MatrixXd to_matrix(const torch::Tensor& t) {
-  const auto d = t.detach().to(torch::kDouble).contiguous();
-  return Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
-      d.data_ptr<double>(), d.size(0), d.size(1));
+  TORCH_CHECK(t.is_contiguous() && t.scalar_type() == torch::kFloat && t.dim() == 2, "expected a float matrix");
+  return Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+             t.data_ptr<float>(), t.size(0), t.size(1))
+      .cast<double>();
 }
 
 Eigen::VectorXd to_vector(const torch::Tensor& t) {
-  const auto d = t.detach().to(torch::kDouble).contiguous();
-  return Eigen::Map<const Eigen::VectorXd>(d.data_ptr<double>(), d.numel());
+  TORCH_CHECK(t.is_contiguous() && t.scalar_type() == torch::kFloat, "expected a float vector");
+  return Eigen::Map<const Eigen::VectorXf>(t.data_ptr<float>(), t.numel()).cast<double>();
 }
 
 void copy_into(const std::vector<torch::Tensor>& from, std::vector<torch::Tensor>& to) {

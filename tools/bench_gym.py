@@ -9,14 +9,13 @@ from __future__ import annotations
 import argparse
 import pathlib
 import sys
-import time
 
 import gymnasium
 import numpy as np
 from gymnasium import spaces
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-from bench_env import PurePythonStance  # noqa: E402  the same plain-Python model
+from bench_env import PurePythonStance, rate  # noqa: E402  the same plain-Python model and timer
 
 import pendulum_core as pc  # noqa: E402
 from pendulum_core.gym_env import ENV_ID  # noqa: E402
@@ -40,16 +39,6 @@ class PurePythonGymEnv(gymnasium.Env):
     def step(self, action):
         obs, reward, terminated, truncated, info = self.model.step(float(action[0]))
         return np.array(obs), reward, terminated, truncated, info
-
-
-def rate(fn, seconds: float) -> float:
-    best = 0.0
-    for _ in range(3):
-        steps, t0 = 0, time.perf_counter()
-        while time.perf_counter() - t0 < seconds / 3:
-            steps += fn()
-        best = max(best, steps / (time.perf_counter() - t0))
-    return best
 
 
 def main() -> None:

@@ -47,6 +47,7 @@ def main() -> None:
     ap.add_argument("--eval-every", type=int, default=1000)
     ap.add_argument("--out", default=str(ROOT / "runs" / "stability"))
     ap.add_argument("--train", default=str(ROOT / "build" / "train"))
+    ap.add_argument("--no-train", action="store_true", help="only summarise runs already in --out")
     args = ap.parse_args()
     base = json.loads(pathlib.Path(args.config).read_text())
     out = pathlib.Path(args.out) / pathlib.Path(args.config).stem
@@ -62,16 +63,17 @@ def main() -> None:
                        check=True, capture_output=True)
         return seed
 
-    with ThreadPoolExecutor(args.jobs) as pool:
-        for seed in pool.map(train, args.seeds):
-            print(f"seed {seed} trained", file=sys.stderr)
+    if not args.no_train:
+        with ThreadPoolExecutor(args.jobs) as pool:
+            for seed in pool.map(train, args.seeds):
+                print(f"seed {seed} trained", file=sys.stderr)
 
     pd = pc.pd_reference(pc.Params())
     pd_tau, pd_cop = chatter(pc.Params(), pd)
     print(f"config {args.config}; evaluation every {args.eval_every} steps (5 episodes of 60 s)")
     print(f"PD reference: tau_nc F50 {pd_tau:.2f} Hz, raw COP F50 {pd_cop:.1f} Hz")
     print(f"{'seed':>4s} {'final':>7s} {'best':>6s} {'worst after 1st<3x':>19s} {'evals>3x':>8s} "
-          f"{'t to <3x':>9s} {'survive':>7s} {'tau F50':>8s} {'COP F50':>8s}   cost/PD per evaluation")
+          f"{'t survive':>9s} {'t <3x':>7s} {'survive':>7s} {'tau F50':>8s} {'COP F50':>8s}   cost/PD per evaluation")
     summary = []
     for seed in args.seeds:
         run = load_run(out / f"seed{seed}")
@@ -82,15 +84,17 @@ def main() -> None:
         good = np.flatnonzero(ratios < 3)
         first = int(good[0]) if good.size else None
         t_first = wall.get(run.evals[first]["step"]) if first is not None else float("nan")
+        alive = np.flatnonzero(survival == 1.0)
+        t_alive = wall.get(run.evals[int(alive[0])]["step"]) if alive.size else float("nan")
         worst = float(ratios[first:].max()) if first is not None else float("nan")
         tau_f50, cop_f50 = chatter(run.params, run.actor)
         row = dict(seed=seed, final=float(ratios[-1]), best=float(ratios.min()), worst_after_first=worst,
                    evals_above_3x=int((ratios[first:] >= 3).sum()) if first is not None else len(ratios),
-                   seconds_to_within_3x=t_first, final_survival=float(survival[-1]), tau_f50_hz=tau_f50,
+                   seconds_to_within_3x=t_first, seconds_to_survive_all=t_alive, final_survival=float(survival[-1]), tau_f50_hz=tau_f50,
                    cop_f50_hz=cop_f50, curve=ratios.round(3).tolist())
         summary.append(row)
         print(f"{seed:4d} {row['final']:7.2f} {row['best']:6.2f} {worst:19.1f} {row['evals_above_3x']:8d} "
-              f"{t_first:8.1f}s {row['final_survival']:7.2f} {tau_f50:7.2f}  {cop_f50:7.1f}   "
+              f"{t_alive:8.1f}s {t_first:6.1f}s {row['final_survival']:7.2f} {tau_f50:7.2f}  {cop_f50:7.1f}   "
               + " ".join(f"{r:.2g}" for r in ratios))
     (out / "summary.json").write_text(json.dumps(dict(config=args.config, pd_tau_f50_hz=pd_tau,
                                                       pd_cop_f50_hz=pd_cop, runs=summary), indent=1))

@@ -96,18 +96,17 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         tmp = pathlib.Path(tmp)
         sb3, gflops = bench_sb3(args.steps)
+        # SB3's DDPG as it is: plain actor, no smoothing terms, one-step returns, constant rates.
         plain = bench_ours(pathlib.Path(args.train), args.steps,
                            {"algorithm": "ddpg", "odd_actor": False, "smooth_temporal": 0.0, "smooth_spatial": 0.0,
-                            "exploration": "gaussian", "exploration_sigma": 0.1}, tmp, "plain")
+                            "n_step": 1, "lr_schedule": "constant", "exploration": "gaussian",
+                            "exploration_sigma": 0.1}, tmp, "plain")
         default = bench_ours(pathlib.Path(args.train), args.steps, {}, tmp, "default")
-        thesis = bench_ours(pathlib.Path(args.train), args.steps,
-                            json.loads((ROOT / "configs" / "thesis.json").read_text())["agent"], tmp, "thesis")
     ceiling = gflops * 1e9 / flops_per_update()
     rows = {
         "sb3_ddpg": sb3,
         "ours_ddpg_same_settings": plain,
-        "ours_default_config_td3_odd_caps": default,
-        "ours_thesis_config_ddpg_odd_caps": thesis,
+        "ours_default_agent_odd_caps_nstep5": default,
     }
     print(f"machine: {platform.machine()}, 1 thread; {args.steps - LEARNING_STARTS} updated steps per case")
     print(f"ceiling: {flops_per_update() / 1e6:.1f} MFLOP per update at {gflops:.1f} GFLOP/s "

@@ -148,7 +148,7 @@ def test_dump_config_prints_every_default(train_exe):
     cfg = json.loads(result.stdout)
     assert set(cfg) == {"env", "agent", "train", "output"}
     assert set(cfg["env"]) == set(pc.param_names())
-    assert cfg["agent"]["termination_penalty"] > 0
+    assert cfg["agent"]["termination_penalty"] == 0.0 and "alive_bonus" in cfg["agent"]
 
 
 def test_non_finite_losses_stop_the_run_and_keep_the_checkpoint(train_exe, tmp_path):
