@@ -99,8 +99,9 @@ void restore_rng(pendulum::Rng& rng, const torch::Tensor& t) {
   rng.restore(s);
 }
 
+// A view of the vector, no copy: the archive serializes it before the vector changes.
 torch::Tensor float_tensor(const std::vector<float>& v) {
-  return torch::from_blob(const_cast<float*>(v.data()), {static_cast<std::int64_t>(v.size())}, torch::kFloat).clone();
+  return torch::from_blob(const_cast<float*>(v.data()), {static_cast<std::int64_t>(v.size())}, torch::kFloat);
 }
 // A fresh tensor for every read: the archive cannot read into one that holds loaded storage.
 torch::Tensor read_tensor(torch::serialize::InputArchive& ar, const std::string& key) {

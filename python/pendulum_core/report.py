@@ -162,13 +162,16 @@ def main(argv: list[str] | None = None) -> int:
         else:
             lines.append("Within the healthy range on every comparable measure.")
         com_rms = float(np.mean([np.std(t.com[int(5 * t.fs):]) for t in standing]) * 1e3)
-        lines += ["", f"The COM sways {com_rms:.2f} mm RMS (the recorded person's COM: 4.4 mm AP): millimetres, "
-                      "the order of healthy sway. The COP is where the model departs from people: the motor noise is white "
-                      "at 100 Hz and the filter passes most of it, so the COP moves fast and at high frequency. "
-                      "Under the thesis settings (c = sqrt(40) N m, lambda = 0.83) even the hand-tuned PD controller "
-                      "has this problem (its column above), so it is the noise model, not the learned controller, "
-                      "that makes the sway unhuman. Making the default model human-like (noise, filter, delay) is "
-                      "the fitting problem, a separate piece of work.", ""]
+        pd_com = float(np.mean([np.std(t.com[int(5 * t.fs):]) for t in pd_runs if not t.terminated]) * 1e3)
+        size = ("millimetres, the order of healthy sway" if com_rms >= 1.0 else
+                "under a millimetre: the controller holds the body stiffer than people do")
+        lines += ["", f"The COM sways {com_rms:.2f} mm RMS (PD reference {pd_com:.2f} mm; the recorded person's "
+                      f"COM: 4.4 mm AP): {size}. The COP is where the model departs most from people: the motor "
+                      "noise is white at 100 Hz and the filter passes most of it, so the COP moves fast and at "
+                      "high frequency. Under the thesis settings (c = sqrt(40) N m, lambda = 0.83) even the "
+                      "hand-tuned PD controller has this problem (its column above), so it is the noise model "
+                      "before the learned controller that makes the sway unhuman. Making the default model "
+                      "human-like (noise, filter, delay) is the fitting problem, a separate piece of work.", ""]
     else:
         lines += ["**Every run fell**: no sway measures.", ""]
     captions = {
