@@ -44,8 +44,8 @@ if [ "$trainer" = 1 ]; then
   torch_stamp=.venv/.pendulum-torch
   if [ "$(cat "$torch_stamp" 2>/dev/null)" != "torch-2.15.0" ]; then
     log "installing libtorch (torch 2.15.0 wheel, CPU libraries only) into .venv"
-    pip install --no-deps "torch==2.15.0"
-    pip install "cuda-toolkit[cudart,cupti]==13.2.2"
+    # --no-deps throughout: torch's own requirements are the CUDA stack, which is not wanted here.
+    pip install --no-deps "torch==2.15.0" "nvidia-cuda-runtime==13.2.86" "nvidia-cuda-cupti==13.2.86"
     echo "torch-2.15.0" > "$torch_stamp"
   fi
 fi
