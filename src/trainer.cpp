@@ -227,7 +227,14 @@ class Trainer {
   int run() {
     const bool resumed = opt_.resume && fs::exists(dir_ / "checkpoint.pt");
     std::uintmax_t log_bytes = 0, timing_bytes = 0;
-    if (resumed) load_checkpoint(log_bytes, timing_bytes);
+    if (resumed) {
+      load_checkpoint(log_bytes, timing_bytes);
+      if (step_ >= cfg_.train.total_steps) {
+        std::cerr << dir_.string() << " is already complete (" << step_ << " of " << cfg_.train.total_steps
+                  << " steps); nothing to do\n";
+        return 0;
+      }
+    }
     log_.open(dir_ / "log.jsonl", log_bytes, !resumed);
     timing_.open(dir_ / "timing.jsonl", timing_bytes, !resumed);
     policy_ = agent_.export_actor();
@@ -552,7 +559,7 @@ class Trainer {
       per_.set_max_priority(read_double(ar, "per_max_priority"));
     }
     last_checkpoint_ = step_;
-    std::cerr << "resuming " << dir_.string() << " from step " << step_ << "\n";
+    if (step_ < cfg_.train.total_steps) std::cerr << "resuming " << dir_.string() << " from step " << step_ << "\n";
   }
 
   void write_summary() {

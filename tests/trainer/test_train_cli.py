@@ -167,3 +167,29 @@ def test_shipped_default_config_is_the_dump(train_exe):
     import pathlib
     shipped = pathlib.Path(__file__).resolve().parents[2] / "configs" / "default.json"
     assert json.loads(shipped.read_text()) == json.loads(run(train_exe, "--dump-config").stdout)
+
+
+def test_resuming_a_finished_run_changes_nothing(train_exe, smoke_run, tmp_path):
+    import shutil
+    run_dir = tmp_path / "done"
+    shutil.copytree(smoke_run[0], run_dir)
+    before = {p.name: p.read_bytes() for p in run_dir.iterdir()}
+    result = run(train_exe, "--resume", run_dir)
+    assert result.returncode == 0 and "already complete" in result.stderr
+    assert {p.name: p.read_bytes() for p in run_dir.iterdir()} == before
+
+
+def test_sigterm_saves_a_checkpoint_that_resumes(train_exe, smoke_run, tmp_path):
+    import signal
+    import time
+    cfg = write_config(tmp_path / "cfg.json", {"train": {"total_steps": 200000, "checkpoint_every": 0}})
+    proc = subprocess.Popen([str(train_exe), "--config", str(cfg), "--run-dir", str(tmp_path / "run")],
+                            stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 60
+    while not (tmp_path / "run" / "log.jsonl").exists() or '"eval"' not in (tmp_path / "run" / "log.jsonl").read_text():
+        assert time.time() < deadline and proc.poll() is None
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and "checkpoint saved" in err
+    assert (tmp_path / "run" / "checkpoint.pt").is_file()
