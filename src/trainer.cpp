@@ -52,7 +52,6 @@ void write_atomically(const fs::path& path, const std::string& text) {
 class LogFile {
  public:
   void open(const fs::path& path, std::uintmax_t keep_bytes, bool truncate) {
-    path_ = path;
     if (truncate || !fs::exists(path)) {
       std::ofstream(path, std::ios::trunc);
     } else {
@@ -68,7 +67,6 @@ class LogFile {
   std::uintmax_t bytes() { return static_cast<std::uintmax_t>(os_.tellp()); }
 
  private:
-  fs::path path_;
   std::ofstream os_;
 };
 

@@ -223,11 +223,11 @@ def model_sway(trajectories, *, t_skip_s: float = 5.0, lowpass_hz: float | None 
     """Measures of the model's COP (AP) comparable to the reference, averaged over runs."""
     per_run, spectra = [], []
     for tr in trajectories:
-        cop = tr.cop * 1e3
-        values, spectrum = axis_summary(cop, tr.fs, t_skip_s=t_skip_s, lowpass_hz=lowpass_hz)
-        x = cop[int(round(t_skip_s * tr.fs)):]
+        # Preprocess once (skip the transient, low-pass), then measure the same signal both ways.
+        x = tr.cop[int(round(t_skip_s * tr.fs)):] * 1e3
         if lowpass_hz is not None:
             x = sway.lowpass(x, tr.fs, lowpass_hz)
+        values, spectrum = axis_summary(x, tr.fs)
         n = x.size
         values["resultant_velocity_mm_s"] = values["ap_mean_velocity_mm_s"]
         values["mean_frequency_hz"] = sway.mean_frequency(
