@@ -9,6 +9,7 @@ using namespace trainer;
 
 namespace {
 void check_matches(MlpNet& net, int in) {
+  torch::set_num_threads(1);  // as the trainer runs: one thread, so the float32 reference is reproducible
   net->eval();
   torch::manual_seed(7);
   const auto x = torch::randn({256, in}) * 0.3;
