@@ -1,6 +1,10 @@
 #include "agent.hpp"
 
+#include "backprop.hpp"
+
+#include <algorithm>
 #include <cmath>
+#include <optional>
 
 namespace trainer {
 namespace {
@@ -41,6 +45,15 @@ std::vector<torch::Tensor> state_tensors(const MlpNet& net) {
   return out;
 }
 
+// Scales gradients to a total L2 norm of at most max_norm, as torch.nn.utils.clip_grad_norm_.
+void clip_grad_norm(std::vector<torch::Tensor>& grads, double max_norm) {
+  const double total = at::stack(at::_foreach_norm(grads, 2)).norm().item<double>();
+  const double coef = max_norm / (total + 1e-6);
+  if (coef < 1.0) at::_foreach_mul_(grads, coef);
+}
+
+torch::Tensor empty_matrix(std::int64_t rows, std::int64_t cols) { return torch::empty({rows, cols}, torch::kFloat); }
+
 }  // namespace
 
 FusedAdam::FusedAdam(std::vector<torch::Tensor> params, double lr, double weight_decay)
@@ -52,15 +65,9 @@ FusedAdam::FusedAdam(std::vector<torch::Tensor> params, double lr, double weight
   }
 }
 
-void FusedAdam::zero_grad() {
-  for (auto& p : params_) p.mutable_grad().reset();  // set to none, as PyTorch does by default
-}
-
-void FusedAdam::step() {
+void FusedAdam::step(const std::vector<torch::Tensor>& grads) {
+  TORCH_CHECK(grads.size() == params_.size(), "one gradient per parameter");
   torch::NoGradGuard no_grad;
-  std::vector<torch::Tensor> grads;
-  grads.reserve(params_.size());
-  for (const auto& p : params_) grads.push_back(p.grad().defined() ? p.grad() : torch::zeros_like(p));
   torch::_foreach_add_(steps_, 1);
   at::_fused_adam_(params_, grads, exp_avgs_, exp_avg_sqs_, {}, steps_, lr_ * lr_factor_, 0.9, 0.999, weight_decay_, 1e-8,
                    /*amsgrad=*/false, /*maximize=*/false);
@@ -186,6 +193,13 @@ Agent::Agent(const Config& config, int obs_dim) : cfg_(config.agent), obs_dim_(o
   }
   copy_into(online_params_, target_params_);
   for (auto& net : target) net->eval();
+  actor_scale_ = scale;
+  critic_scale_ = scale;
+  critic_scale_.push_back(1.0f);
+  backprop_ = backprop::supported(*actor_) && backprop::supported(*critic1_) ? Backprop::hand_derived
+                                                                            : Backprop::autograd;
+  critic_grads_.resize(critic_params_.size());
+  actor_grads_.resize(actor_->parameters().size());
   actor_opt_ = std::make_unique<FusedAdam>(actor_->parameters(), cfg_.actor_lr, cfg_.actor_weight_decay);
   critic_opt_ = std::make_unique<FusedAdam>(critic_params_, cfg_.critic_lr, cfg_.critic_weight_decay);
 }
@@ -194,25 +208,82 @@ torch::Tensor Agent::critic_value(MlpNet& critic, const torch::Tensor& obs, cons
   return critic->forward(torch::cat({obs, action}, 1));
 }
 
-UpdateStats Agent::update(const pendulum::TransitionBatch& b, pendulum::Rng& rng, std::vector<double>* td_abs) {
-  const auto n = static_cast<std::int64_t>(b.size);
-  auto col = [n](const std::vector<float>& v, std::int64_t width) {
-    return torch::from_blob(const_cast<float*>(v.data()), {n, width}, torch::kFloat);
-  };
-  const auto obs = col(b.obs, obs_dim_), action = col(b.action, 1), reward = col(b.reward, 1);
-  const auto next_obs = col(b.next_obs, obs_dim_), terminated = col(b.terminated, 1);
-  const auto discount = col(b.discount, 1), weight = col(b.weight, 1);
+namespace {
+torch::Tensor column(const std::vector<float>& v, std::int64_t n, std::int64_t width) {
+  return torch::from_blob(const_cast<float*>(v.data()), {n, width}, torch::kFloat);
+}
+}  // namespace
 
+void Agent::draw_target_noise(std::size_t n, pendulum::Rng& rng) {
+  noise_.assign(n, 0.0f);
+  if (!td3_ || cfg_.target_noise <= 0) return;
+  const double clip = cfg_.target_noise_clip;
+  for (auto& x : noise_) x = static_cast<float>(std::clamp(cfg_.target_noise * rng.normal(), -clip, clip));
+}
+
+void Agent::draw_perturbations(std::size_t n, pendulum::Rng& rng) {
+  perturb_.resize(cfg_.smooth_spatial > 0 ? n * obs_dim_ : 0);
+  for (auto& x : perturb_) x = static_cast<float>(cfg_.smooth_sigma * rng.normal());
+}
+
+void Agent::set_backprop(Backprop how) {
+  if (how == Backprop::hand_derived && !(backprop::supported(*actor_) && backprop::supported(*critic1_))) {
+    throw std::invalid_argument("hand-derived gradients do not cover layer or batch norm");
+  }
+  backprop_ = how;
+}
+
+double Agent::critic_gradients(const pendulum::TransitionBatch& b, pendulum::Rng& rng, Backprop how,
+                               std::vector<double>* td_abs) {
+  draw_target_noise(b.size, rng);
+  return how == Backprop::hand_derived ? critic_gradients_hand(b, td_abs) : critic_gradients_autograd(b, td_abs);
+}
+
+double Agent::actor_gradients(const pendulum::TransitionBatch& b, pendulum::Rng& rng, Backprop how) {
+  draw_perturbations(b.size, rng);
+  return how == Backprop::hand_derived ? actor_gradients_hand(b) : actor_gradients_autograd(b);
+}
+
+UpdateStats Agent::update(const pendulum::TransitionBatch& b, pendulum::Rng& rng, std::vector<double>* td_abs) {
+  // The hand-derived passes make inference tensors: keep their in-place work in inference mode.
+  std::optional<c10::InferenceMode> inference;
+  if (backprop_ == Backprop::hand_derived) inference.emplace();
+  UpdateStats stats;
+  stats.critic_loss = critic_gradients(b, rng, backprop_, td_abs);
+  if (cfg_.grad_clip > 0) clip_grad_norm(critic_grads_, cfg_.grad_clip);
+  if (!std::isfinite(stats.critic_loss)) {
+    throw NonFiniteError("non-finite critic loss (" + std::to_string(stats.critic_loss) + ") at update " +
+                         std::to_string(updates_ + 1));
+  }
+  critic_opt_->step(critic_grads_);
+
+  ++updates_;
+  if (updates_ % (td3_ ? cfg_.policy_delay : 1) == 0) {
+    stats.actor_loss = actor_gradients(b, rng, backprop_);
+    if (cfg_.grad_clip > 0) clip_grad_norm(actor_grads_, cfg_.grad_clip);
+    if (!std::isfinite(stats.actor_loss)) {
+      throw NonFiniteError("non-finite actor loss (" + std::to_string(stats.actor_loss) + ") at update " +
+                           std::to_string(updates_));
+    }
+    actor_opt_->step(actor_grads_);
+    stats.actor_updated = true;
+    soft_update();
+  }
+  return stats;
+}
+
+// ---- autograd: the reference ------------------------------------------------------------
+
+double Agent::critic_gradients_autograd(const pendulum::TransitionBatch& b, std::vector<double>* td_abs) {
+  const auto n = static_cast<std::int64_t>(b.size);
+  const auto obs = column(b.obs, n, obs_dim_), action = column(b.action, n, 1), reward = column(b.reward, n, 1);
+  const auto next_obs = column(b.next_obs, n, obs_dim_), terminated = column(b.terminated, n, 1);
+  const auto discount = column(b.discount, n, 1), weight = column(b.weight, n, 1);
   torch::Tensor target;
   {
     torch::NoGradGuard no_grad;
     auto next_action = actor_target_->forward(next_obs);
-    if (td3_ && cfg_.target_noise > 0) {
-      noise_.resize(b.size);
-      const double clip = cfg_.target_noise_clip;
-      for (auto& x : noise_) x = static_cast<float>(std::clamp(cfg_.target_noise * rng.normal(), -clip, clip));
-      next_action = (next_action + col(noise_, 1)).clamp(-1.0, 1.0);
-    }
+    if (td3_ && cfg_.target_noise > 0) next_action = (next_action + column(noise_, n, 1)).clamp(-1.0, 1.0);
     auto next_q = critic_value(critic1_target_, next_obs, next_action);
     if (td3_) next_q = torch::min(next_q, critic_value(critic2_target_, next_obs, next_action));
     target = reward + discount * (1.0 - terminated) * next_q;
@@ -220,60 +291,186 @@ UpdateStats Agent::update(const pendulum::TransitionBatch& b, pendulum::Rng& rng
   const auto td1 = critic_value(critic1_, obs, action) - target;
   auto critic_loss = (weight * td1.square()).mean();
   if (td3_) critic_loss = critic_loss + (weight * (critic_value(critic2_, obs, action) - target).square()).mean();
-  critic_opt_->zero_grad();
+  for (auto& p : critic_params_) p.mutable_grad().reset();
   critic_loss.backward();
-  if (cfg_.grad_clip > 0) torch::nn::utils::clip_grad_norm_(critic_params_, cfg_.grad_clip);
-  UpdateStats stats;
-  stats.critic_loss = critic_loss.item<double>();
-  if (!std::isfinite(stats.critic_loss)) {
-    throw NonFiniteError("non-finite critic loss (" + std::to_string(stats.critic_loss) + ") at update " +
-                         std::to_string(updates_ + 1));
-  }
-  critic_opt_->step();
+  for (std::size_t i = 0; i < critic_params_.size(); ++i) critic_grads_[i] = critic_params_[i].grad();
   if (td_abs) {
     const auto td = td1.detach().abs().to(torch::kDouble).contiguous();
     td_abs->assign(td.data_ptr<double>(), td.data_ptr<double>() + n);
   }
+  return critic_loss.item<double>();
+}
 
-  ++updates_;
-  if (updates_ % (td3_ ? cfg_.policy_delay : 1) == 0) {
-    for (auto& p : critic_params_) p.requires_grad_(false);  // gradients flow to the action only
-    // One actor pass over [s; s'; s + e]: CAPS (Mysore et al. 2021) smooths the policy in
-    // time and in state, which keeps its gains finite.
-    std::vector<torch::Tensor> inputs{obs};
-    if (cfg_.smooth_temporal > 0) inputs.push_back(next_obs);
-    if (cfg_.smooth_spatial > 0) {
-      perturb_.resize(b.size * obs_dim_);
-      for (auto& x : perturb_) x = static_cast<float>(cfg_.smooth_sigma * rng.normal());
-      inputs.push_back(obs + col(perturb_, obs_dim_) / actor_->input_scale);
-    }
-    const auto actions = actor_->forward(inputs.size() == 1 ? obs : torch::cat(inputs, 0));
-    const auto policy_action = actions.slice(0, 0, n);
-    auto actor_loss = -critic_value(critic1_, obs, policy_action).mean();
-    std::int64_t block = 1;
-    if (cfg_.smooth_temporal > 0) {
-      const auto next_action = actions.slice(0, block * n, (block + 1) * n);
-      actor_loss = actor_loss + cfg_.smooth_temporal * (policy_action - next_action).square().mean();
-      ++block;
-    }
-    if (cfg_.smooth_spatial > 0) {
-      const auto nearby_action = actions.slice(0, block * n, (block + 1) * n);
-      actor_loss = actor_loss + cfg_.smooth_spatial * (policy_action - nearby_action).square().mean();
-    }
-    actor_opt_->zero_grad();
-    actor_loss.backward();
-    for (auto& p : critic_params_) p.requires_grad_(true);
-    if (cfg_.grad_clip > 0) torch::nn::utils::clip_grad_norm_(actor_->parameters(), cfg_.grad_clip);
-    stats.actor_loss = actor_loss.item<double>();
-    if (!std::isfinite(stats.actor_loss)) {
-      throw NonFiniteError("non-finite actor loss (" + std::to_string(stats.actor_loss) + ") at update " +
-                           std::to_string(updates_));
-    }
-    actor_opt_->step();
-    stats.actor_updated = true;
-    soft_update();
+double Agent::actor_gradients_autograd(const pendulum::TransitionBatch& b) {
+  const auto n = static_cast<std::int64_t>(b.size);
+  const auto obs = column(b.obs, n, obs_dim_), next_obs = column(b.next_obs, n, obs_dim_);
+  for (auto& p : critic_params_) p.requires_grad_(false);  // gradients flow to the action only
+  // One actor pass over [s; s'; s + e]: CAPS (Mysore et al. 2021) smooths the policy in
+  // time and in state, which keeps its gains finite.
+  std::vector<torch::Tensor> inputs{obs};
+  if (cfg_.smooth_temporal > 0) inputs.push_back(next_obs);
+  if (cfg_.smooth_spatial > 0) inputs.push_back(obs + column(perturb_, n, obs_dim_) / actor_->input_scale);
+  const auto actions = actor_->forward(inputs.size() == 1 ? obs : torch::cat(inputs, 0));
+  const auto policy_action = actions.slice(0, 0, n);
+  auto actor_loss = -critic_value(critic1_, obs, policy_action).mean();
+  std::int64_t block = 1;
+  if (cfg_.smooth_temporal > 0) {
+    const auto next_action = actions.slice(0, block * n, (block + 1) * n);
+    actor_loss = actor_loss + cfg_.smooth_temporal * (policy_action - next_action).square().mean();
+    ++block;
   }
-  return stats;
+  if (cfg_.smooth_spatial > 0) {
+    const auto nearby_action = actions.slice(0, block * n, (block + 1) * n);
+    actor_loss = actor_loss + cfg_.smooth_spatial * (policy_action - nearby_action).square().mean();
+  }
+  auto params = actor_->parameters();
+  for (auto& p : params) p.mutable_grad().reset();
+  actor_loss.backward();
+  for (auto& p : critic_params_) p.requires_grad_(true);
+  for (std::size_t i = 0; i < params.size(); ++i) {
+    actor_grads_[i] = params[i].grad().defined() ? params[i].grad() : torch::zeros_like(params[i]);
+  }
+  return actor_loss.item<double>();
+}
+
+// ---- hand-derived: the same losses, one op per matrix product or activation -------------
+// Elementwise work on [n, 1] columns is plain loops over the contiguous float data.
+
+torch::Tensor Agent::critic_input(const float* obs, const float* action, std::int64_t n) const {
+  const std::int64_t w = obs_dim_ + 1;
+  auto in = empty_matrix(n, w);
+  float* x = in.data_ptr<float>();
+  for (std::int64_t i = 0; i < n; ++i) {
+    for (int k = 0; k < obs_dim_; ++k) x[i * w + k] = obs[i * obs_dim_ + k] * critic_scale_[k];
+    x[i * w + obs_dim_] = action[i] * critic_scale_[obs_dim_];
+  }
+  return in;
+}
+
+// pi(obs) [n, 1]; an odd actor runs one pass over [x; -x].
+torch::Tensor Agent::actor_action_hand(const MlpNetImpl& actor, const float* obs, std::int64_t n) {
+  const std::int64_t rows = actor.odd ? 2 * n : n, d = obs_dim_;
+  auto in = empty_matrix(rows, d);
+  float* x = in.data_ptr<float>();
+  for (std::int64_t i = 0; i < n * d; ++i) x[i] = obs[i] * actor_scale_[i % d];
+  if (actor.odd) {
+    for (std::int64_t i = 0; i < n * d; ++i) x[n * d + i] = -x[i];
+  }
+  const auto z = backprop::forward(actor, in).output();
+  if (!actor.odd) return z;
+  auto a = empty_matrix(n, 1);
+  const float* zp = z.data_ptr<float>();
+  float* ap = a.data_ptr<float>();
+  for (std::int64_t i = 0; i < n; ++i) ap[i] = 0.5f * (zp[i] - zp[n + i]);
+  return a;
+}
+
+double Agent::critic_gradients_hand(const pendulum::TransitionBatch& b, std::vector<double>* td_abs) {
+  const auto n = static_cast<std::int64_t>(b.size);
+  // y = r + gamma^n (1 - terminated) Q'(s', pi'(s') [+ clipped noise]); TD3 takes the smaller Q'.
+  auto next_action = actor_action_hand(*actor_target_, b.next_obs.data(), n);
+  float* na = next_action.data_ptr<float>();
+  if (td3_ && cfg_.target_noise > 0) {
+    for (std::int64_t i = 0; i < n; ++i) na[i] = std::clamp(na[i] + noise_[i], -1.0f, 1.0f);
+  }
+  const auto next_in = critic_input(b.next_obs.data(), na, n);
+  const auto next_q1 = backprop::forward(*critic1_target_, next_in).output();
+  torch::Tensor next_q2;
+  if (td3_) next_q2 = backprop::forward(*critic2_target_, next_in).output();
+  std::vector<float> target(n);
+  for (std::int64_t i = 0; i < n; ++i) {
+    float q = next_q1.data_ptr<float>()[i];
+    if (td3_) q = std::min(q, next_q2.data_ptr<float>()[i]);
+    target[i] = b.reward[i] + b.discount[i] * (1.0f - b.terminated[i]) * q;
+  }
+  // L = mean(w * (Q(s, a) - y)^2) per critic; dL/dQ = 2 w (Q - y) / n.
+  const auto in = critic_input(b.obs.data(), b.action.data(), n);
+  double loss = 0.0;
+  MlpNet* critics[2] = {&critic1_, &critic2_};
+  const std::size_t per_critic = critic1_->parameters().size();
+  for (int c = 0; c < (td3_ ? 2 : 1); ++c) {
+    const MlpNetImpl& critic = **critics[c];
+    const auto trace = backprop::forward(critic, in);
+    const float* q = trace.output().data_ptr<float>();
+    auto grad = empty_matrix(n, 1);
+    float* g = grad.data_ptr<float>();
+    double sum = 0.0;
+    for (std::int64_t i = 0; i < n; ++i) {
+      const float td = q[i] - target[i];
+      sum += static_cast<double>(b.weight[i]) * td * td;
+      g[i] = 2.0f * b.weight[i] * td / static_cast<float>(n);
+    }
+    if (c == 0 && td_abs) {
+      td_abs->resize(n);
+      for (std::int64_t i = 0; i < n; ++i) (*td_abs)[i] = std::abs(static_cast<double>(q[i] - target[i]));
+    }
+    loss += sum / static_cast<double>(n);
+    backprop::backward(critic, trace, grad, critic_grads_.data() + c * per_critic, false);
+  }
+  return loss;
+}
+
+double Agent::actor_gradients_hand(const pendulum::TransitionBatch& b) {
+  const auto n = static_cast<std::int64_t>(b.size);
+  const std::int64_t d = obs_dim_;
+  const bool temporal = cfg_.smooth_temporal > 0, spatial = cfg_.smooth_spatial > 0;
+  const std::int64_t blocks = 1 + temporal + spatial, m = blocks * n;  // actions: [s; s'; s + e]
+  const bool odd = actor_->odd;
+  auto in = empty_matrix(odd ? 2 * m : m, d);
+  float* x = in.data_ptr<float>();
+  for (std::int64_t i = 0; i < n * d; ++i) {
+    const float s = actor_scale_[i % d];
+    x[i] = b.obs[i] * s;
+    if (temporal) x[n * d + i] = b.next_obs[i] * s;
+    if (spatial) x[(blocks - 1) * n * d + i] = (b.obs[i] + perturb_[i] / s) * s;
+  }
+  if (odd) {
+    for (std::int64_t i = 0; i < m * d; ++i) x[m * d + i] = -x[i];
+  }
+  const auto trace = backprop::forward(*actor_, in);
+  const float* z = trace.output().data_ptr<float>();
+  std::vector<float> a(m);
+  for (std::int64_t r = 0; r < m; ++r) a[r] = odd ? 0.5f * (z[r] - z[m + r]) : z[r];
+
+  // L = -mean Q(s, pi(s)) + w_t mean (pi(s) - pi(s'))^2 + w_s mean (pi(s) - pi(s + e))^2.
+  const auto critic_in = critic_input(b.obs.data(), a.data(), n);
+  const auto critic_trace = backprop::forward(*critic1_, critic_in);
+  const float* q = critic_trace.output().data_ptr<float>();
+  auto grad_q = torch::full({n, 1}, -1.0f / static_cast<float>(n));
+  const auto grad_in = backprop::backward(*critic1_, critic_trace, grad_q, nullptr, true);
+  const float* gin = grad_in.data_ptr<float>();
+
+  std::vector<float> ga(m);
+  double q_sum = 0.0, temporal_sum = 0.0, spatial_sum = 0.0;
+  const float inv_n = 1.0f / static_cast<float>(n);
+  for (std::int64_t i = 0; i < n; ++i) {
+    q_sum += q[i];
+    ga[i] = gin[i * (d + 1) + d];
+    if (temporal) {
+      const float diff = a[i] - a[n + i];
+      temporal_sum += static_cast<double>(diff) * diff;
+      const float g = 2.0f * static_cast<float>(cfg_.smooth_temporal) * diff * inv_n;
+      ga[i] += g;
+      ga[n + i] = -g;
+    }
+    if (spatial) {
+      const std::int64_t j = (blocks - 1) * n + i;
+      const float diff = a[i] - a[j];
+      spatial_sum += static_cast<double>(diff) * diff;
+      const float g = 2.0f * static_cast<float>(cfg_.smooth_spatial) * diff * inv_n;
+      ga[i] += g;
+      ga[j] = -g;
+    }
+  }
+  auto grad_z = empty_matrix(odd ? 2 * m : m, 1);
+  float* gz = grad_z.data_ptr<float>();
+  for (std::int64_t r = 0; r < m; ++r) {
+    gz[r] = odd ? 0.5f * ga[r] : ga[r];
+    if (odd) gz[m + r] = -0.5f * ga[r];
+  }
+  backprop::backward(*actor_, trace, grad_z, actor_grads_.data(), false);
+  const double nd = static_cast<double>(n);
+  return -q_sum / nd + cfg_.smooth_temporal * temporal_sum / nd + cfg_.smooth_spatial * spatial_sum / nd;
 }
 
 void Agent::soft_update() {

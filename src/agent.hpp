@@ -45,8 +45,7 @@ TORCH_MODULE(MlpNet);
 class FusedAdam {
  public:
   FusedAdam(std::vector<torch::Tensor> params, double lr, double weight_decay);
-  void zero_grad();
-  void step();
+  void step(const std::vector<torch::Tensor>& grads);  // one gradient per parameter, in order
   void set_lr_factor(double f) { lr_factor_ = f; }  // multiplies the base learning rate
   void save(torch::serialize::OutputArchive& archive) const;
   void load(torch::serialize::InputArchive& archive);
@@ -68,6 +67,10 @@ struct NonFiniteError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// How gradients are computed: the hand-derived passes (backprop.hpp; every config without
+// layer or batch norm), or autograd (any config; the reference the others are tested against).
+enum class Backprop { hand_derived, autograd };
+
 class Agent {
  public:
   Agent(const Config& config, int obs_dim);
@@ -84,12 +87,32 @@ class Agent {
   pendulum::Mlp export_actor() const { return actor_->to_core(); }
   MlpNet& actor() { return actor_; }
 
+  // The losses at the current parameters; their gradients land in critic_grads() and
+  // actor_grads() (in the order of the networks' parameters()). update() is built from these.
+  // critic_gradients draws the TD3 target-smoothing noise, actor_gradients the CAPS
+  // perturbations, from rng, in the same order either way.
+  double critic_gradients(const pendulum::TransitionBatch& batch, pendulum::Rng& rng, Backprop how,
+                          std::vector<double>* td_abs);
+  double actor_gradients(const pendulum::TransitionBatch& batch, pendulum::Rng& rng, Backprop how);
+  const std::vector<torch::Tensor>& critic_grads() const { return critic_grads_; }
+  const std::vector<torch::Tensor>& actor_grads() const { return actor_grads_; }
+  Backprop backprop() const { return backprop_; }
+  void set_backprop(Backprop how);  // hand_derived throws where it does not apply
+
   std::int64_t updates() const { return updates_; }
   void save(torch::serialize::OutputArchive& archive) const;
   void load(torch::serialize::InputArchive& archive);
 
  private:
   torch::Tensor critic_value(MlpNet& critic, const torch::Tensor& obs, const torch::Tensor& action);
+  void draw_target_noise(std::size_t n, pendulum::Rng& rng);
+  void draw_perturbations(std::size_t n, pendulum::Rng& rng);
+  double critic_gradients_autograd(const pendulum::TransitionBatch& b, std::vector<double>* td_abs);
+  double actor_gradients_autograd(const pendulum::TransitionBatch& b);
+  double critic_gradients_hand(const pendulum::TransitionBatch& b, std::vector<double>* td_abs);
+  double actor_gradients_hand(const pendulum::TransitionBatch& b);
+  torch::Tensor actor_action_hand(const MlpNetImpl& actor, const float* obs, std::int64_t n);
+  torch::Tensor critic_input(const float* obs, const float* action, std::int64_t n) const;
   void soft_update();
 
   AgentConfig cfg_;
@@ -99,6 +122,9 @@ class Agent {
   MlpNet critic1_{nullptr}, critic1_target_{nullptr}, critic2_{nullptr}, critic2_target_{nullptr};
   std::unique_ptr<FusedAdam> actor_opt_, critic_opt_;
   std::vector<torch::Tensor> online_params_, target_params_, critic_params_;
+  std::vector<torch::Tensor> critic_grads_, actor_grads_;
+  std::vector<float> actor_scale_, critic_scale_;  // input scales, as the networks' input_scale
+  Backprop backprop_ = Backprop::autograd;
   std::int64_t updates_ = 0;
   std::vector<float> noise_;    // target-policy smoothing draws
   std::vector<float> perturb_;  // CAPS state perturbations

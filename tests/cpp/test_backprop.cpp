@@ -1,0 +1,139 @@
+// The hand-derived gradients (src/backprop.hpp) against autograd on the same losses.
+#include <catch2/catch.hpp>
+
+#include "agent.hpp"
+
+using namespace trainer;
+
+namespace {
+
+pendulum::TransitionBatch random_batch(std::size_t n, int obs_dim, std::uint64_t seed) {
+  pendulum::Rng rng(seed);
+  pendulum::TransitionBatch b;
+  b.resize(n, obs_dim, 1);
+  for (auto& x : b.obs) x = static_cast<float>(0.1 * rng.normal());
+  for (auto& x : b.next_obs) x = static_cast<float>(0.1 * rng.normal());
+  for (auto& x : b.action) x = static_cast<float>(2.0 * rng.uniform() - 1.0);
+  for (auto& x : b.reward) x = static_cast<float>(-rng.uniform());
+  for (auto& x : b.terminated) x = rng.uniform() < 0.2 ? 1.0f : 0.0f;
+  for (auto& x : b.discount) x = static_cast<float>(0.9 + 0.1 * rng.uniform());
+  for (auto& x : b.weight) x = static_cast<float>(0.5 + rng.uniform());
+  return b;
+}
+
+// Networks away from their near-zero initial output layer, so every term matters.
+void randomise(Agent& agent) {
+  torch::NoGradGuard no_grad;
+  for (auto& p : agent.actor()->parameters()) p.normal_(0, 0.4);
+}
+
+double worst_relative(const std::vector<torch::Tensor>& a, const std::vector<torch::Tensor>& b) {
+  REQUIRE(a.size() == b.size());
+  double worst = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    REQUIRE(a[i].sizes() == b[i].sizes());
+    const double scale = b[i].abs().max().item<double>() + 1e-12;
+    worst = std::max(worst, (a[i] - b[i]).abs().max().item<double>() / scale);
+  }
+  return worst;
+}
+
+void check_gradients(Config c) {
+  torch::set_num_threads(1);
+  torch::manual_seed(11);
+  const int obs_dim = c.env.observation_dim();
+  Agent agent(c, obs_dim);
+  REQUIRE(agent.backprop() == Backprop::hand_derived);
+  randomise(agent);
+  const auto batch = random_batch(256, obs_dim, 5);
+
+  pendulum::Rng rng_hand(9), rng_auto(9);
+  std::vector<double> td_hand, td_auto;
+  const double loss_hand = agent.critic_gradients(batch, rng_hand, Backprop::hand_derived, &td_hand);
+  std::vector<torch::Tensor> critic_hand;
+  for (const auto& g : agent.critic_grads()) critic_hand.push_back(g.clone());
+  const double loss_auto = agent.critic_gradients(batch, rng_auto, Backprop::autograd, &td_auto);
+  CHECK(loss_hand == Approx(loss_auto).epsilon(1e-5));
+  const double critic_err = worst_relative(critic_hand, agent.critic_grads());
+  INFO("critic: worst |hand - autograd| / max|autograd| = " << critic_err);
+  CHECK(critic_err < 1e-4);
+  REQUIRE(td_hand.size() == td_auto.size());
+  for (std::size_t i = 0; i < td_hand.size(); ++i) CHECK(td_hand[i] == Approx(td_auto[i]).margin(1e-6));
+
+  const double actor_hand = agent.actor_gradients(batch, rng_hand, Backprop::hand_derived);
+  std::vector<torch::Tensor> grads_hand;
+  for (const auto& g : agent.actor_grads()) grads_hand.push_back(g.clone());
+  const double actor_auto = agent.actor_gradients(batch, rng_auto, Backprop::autograd);
+  CHECK(actor_hand == Approx(actor_auto).epsilon(1e-5));
+  const double actor_err = worst_relative(grads_hand, agent.actor_grads());
+  INFO("actor: worst |hand - autograd| / max|autograd| = " << actor_err);
+  CHECK(actor_err < 1e-4);
+  // the gradients are not trivially zero
+  for (const auto& g : agent.actor_grads()) CHECK(g.abs().max().item<double>() > 0.0);
+}
+
+}  // namespace
+
+TEST_CASE("hand-derived gradients match autograd: plain DDPG", "[backprop]") {
+  Config c;
+  c.agent.odd_actor = false;
+  c.agent.smooth_temporal = 0.0;
+  c.agent.smooth_spatial = 0.0;
+  check_gradients(c);
+}
+
+TEST_CASE("hand-derived gradients match autograd: default agent (odd actor, CAPS)", "[backprop]") {
+  check_gradients(Config{});
+}
+
+TEST_CASE("hand-derived gradients match autograd: TD3, tanh, observed torque", "[backprop]") {
+  Config c;
+  c.agent.algorithm = "td3";
+  c.agent.activation = "tanh";
+  c.agent.smooth_temporal = 0.0;  // spatial term alone: the block layout without s'
+  c.env.observe_torque = true;
+  check_gradients(c);
+}
+
+TEST_CASE("hand-derived gradients match autograd: elu and leaky relu", "[backprop]") {
+  for (const char* act : {"elu", "leaky_relu"}) {
+    Config c;
+    c.agent.activation = act;
+    c.agent.actor_hidden = {32, 16, 8};
+    c.agent.critic_hidden = {48};
+    INFO(act);
+    check_gradients(c);
+  }
+}
+
+TEST_CASE("hand-derived and autograd updates train the same networks", "[backprop]") {
+  torch::set_num_threads(1);
+  Config c;
+  c.agent.algorithm = "td3";
+  c.agent.grad_clip = 0.5;  // small enough to act
+  c.agent.actor_weight_decay = 1e-3;
+  auto run = [&](Backprop how) {
+    torch::manual_seed(3);
+    Agent agent(c, 2);
+    agent.set_backprop(how);
+    pendulum::Rng rng(4);
+    for (int k = 0; k < 20; ++k) agent.update(random_batch(128, 2, 100 + k), rng, nullptr);
+    return agent.export_actor();
+  };
+  const auto hand = run(Backprop::hand_derived), reference = run(Backprop::autograd);
+  double worst = 0.0;
+  for (double theta : {-0.05, -0.01, 0.0, 0.02, 0.08}) {
+    for (double omega : {-0.2, 0.0, 0.1}) {
+      const double x[2] = {theta, omega};
+      worst = std::max(worst, std::abs(hand.forward_scalar(x) - reference.forward_scalar(x)));
+    }
+  }
+  INFO("worst |pi_hand - pi_autograd| after 20 updates = " << worst);
+  CHECK(worst < 1e-5);
+  Config with_norm;
+  with_norm.agent.normalization = "layer";
+  torch::manual_seed(3);
+  Agent normed(with_norm, 2);
+  CHECK(normed.backprop() == Backprop::autograd);
+  CHECK_THROWS_AS(normed.set_backprop(Backprop::hand_derived), std::invalid_argument);
+}
