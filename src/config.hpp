@@ -47,7 +47,7 @@ struct AgentConfig {
   double obs_scale_theta = 10.0;             // network input = theta * this, 1/rad
   double obs_scale_omega = 2.0;              // network input = omega * this, s/rad
   double obs_scale_tau = 0.01;               // network input = tau(t-1) * this (observe_torque), 1/(N m)
-  double reward_scale = 100.0;               // training reward = this * shaped reward, dimensionless
+  double reward_scale = 3000.0;              // training reward = this * shaped reward, dimensionless
   double termination_penalty = 0.0;          // subtracted from the reward of a falling step, reward units
   double alive_bonus = 0.0;                  // added to the reward of every step, reward units
 };

@@ -2,6 +2,7 @@
 """Train a config for several seeds and summarise stability: the cost of every evaluation
 against the PD reference, the final and best policies, the largest excursion, the time to
 the first policy within 3x PD, and chatter (median frequency of the controller torque).
+Writes summary.json and stability.png (cost of every evaluation against steps) to --out/CONFIG.
 
 Usage: python tools/bench_stability.py configs/thesis.json [--seeds 0 1 2 3 4] [--jobs 2]
        [--eval-every 1000] [--out runs/stability]"""
@@ -91,11 +92,17 @@ def main() -> None:
         row = dict(seed=seed, final=float(ratios[-1]), best=float(ratios.min()), worst_after_first=worst,
                    evals_above_3x=int((ratios[first:] >= 3).sum()) if first is not None else len(ratios),
                    seconds_to_within_3x=t_first, seconds_to_survive_all=t_alive, final_survival=float(survival[-1]), tau_f50_hz=tau_f50,
-                   cop_f50_hz=cop_f50, curve=ratios.round(3).tolist())
+                   cop_f50_hz=cop_f50, curve=ratios.round(3).tolist(),
+                   steps=[e["step"] for e in run.evals])
         summary.append(row)
         print(f"{seed:4d} {row['final']:7.2f} {row['best']:6.2f} {worst:19.1f} {row['evals_above_3x']:8d} "
               f"{t_alive:8.1f}s {t_first:6.1f}s {row['final_survival']:7.2f} {tau_f50:7.2f}  {cop_f50:7.1f}   "
               + " ".join(f"{r:.2g}" for r in ratios))
+    from pendulum_core.plots import stability_curves
+    fig = stability_curves({f"seed {r['seed']}": (np.array(r["steps"]), np.array(r["curve"])) for r in summary},
+                           title=f"{pathlib.Path(args.config).name}: cost of each evaluation")
+    fig.savefig(out / "stability.png", dpi=120)
+    print(f"wrote {out / 'summary.json'} and {out / 'stability.png'}")
     (out / "summary.json").write_text(json.dumps(dict(config=args.config, pd_tau_f50_hz=pd_tau,
                                                       pd_cop_f50_hz=pd_cop, runs=summary), indent=1))
 

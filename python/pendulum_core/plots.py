@@ -129,3 +129,21 @@ def learning_curves(episodes: list[dict], evals: list[dict], reference: dict | N
         ax.set_xlabel("env steps")
     fig.tight_layout()
     return fig
+
+
+def stability_curves(curves: dict[str, tuple[np.ndarray, np.ndarray]], *, title: str = ""):
+    """Evaluation cost relative to the PD reference against env steps, one line per run.
+
+    curves: label -> (steps [k], cost_vs_pd [k])."""
+    fig, ax = plt.subplots(figsize=(7.5, 3.8))
+    for label, (steps, ratio) in curves.items():
+        ax.plot(steps, ratio, "o-", ms=3, lw=1.2, label=label)
+    ax.axhline(1.0, color=PD, ls="--", lw=1, label="PD reference")
+    ax.axhline(3.0, color=PD, ls=":", lw=1, label="3x PD (target)")
+    ax.set_yscale("log")
+    ax.set_xlabel("env steps")
+    ax.set_ylabel("evaluation cost / PD cost")
+    ax.set_title(title or "cost of each evaluation")
+    ax.legend(fontsize=8, ncol=2)
+    fig.tight_layout()
+    return fig

@@ -58,3 +58,18 @@ def test_report_without_data_uses_the_builtin_table(tmp_path):
 def test_report_errors_are_clear(tmp_path, capsys):
     assert report.main([str(tmp_path / "nowhere")]) == 2
     assert "does not exist" in capsys.readouterr().err
+
+
+def test_stability_curves_draws_every_run_against_the_pd_lines():
+    import numpy as np
+    from pendulum_core.plots import stability_curves
+
+    steps = np.arange(1000, 6000, 1000)
+    curves = {"seed 0": (steps, np.array([800.0, 0.5, 0.4, 0.4, 0.4])), "seed 1": (steps, np.full(5, 2.0))}
+    fig = stability_curves(curves)
+    ax = fig.axes[0]
+    assert ax.get_yscale() == "log"
+    lines = {ln.get_label(): ln for ln in ax.get_lines()}
+    assert np.array_equal(lines["seed 0"].get_ydata(), curves["seed 0"][1])
+    assert np.array_equal(lines["seed 1"].get_xdata(), steps)
+    assert lines["3x PD (target)"].get_ydata()[0] == 3.0
