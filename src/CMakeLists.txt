@@ -38,7 +38,7 @@ list(APPEND PENDULUM_TORCH_RPATH ${_nvidia_libs})
 
 add_library(trainer_torch STATIC agent.cpp backprop.cpp trainer.cpp)
 target_include_directories(trainer_torch PUBLIC ${TORCH_INCLUDE_DIRS})
-target_link_libraries(trainer_torch PUBLIC trainer_config torch_cpu c10)
+target_link_libraries(trainer_torch PUBLIC trainer_config torch_cpu c10 ${CMAKE_DL_LIBS})
 target_compile_features(trainer_torch PUBLIC cxx_std_20)
 target_compile_definitions(trainer_torch PUBLIC _GLIBCXX_USE_CXX11_ABI=${PENDULUM_TORCH_ABI})
 

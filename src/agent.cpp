@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <optional>
 
 namespace trainer {
 namespace {
@@ -51,8 +50,6 @@ void clip_grad_norm(std::vector<torch::Tensor>& grads, double max_norm) {
   const double coef = max_norm / (total + 1e-6);
   if (coef < 1.0) at::_foreach_mul_(grads, coef);
 }
-
-torch::Tensor empty_matrix(std::int64_t rows, std::int64_t cols) { return torch::empty({rows, cols}, torch::kFloat); }
 
 }  // namespace
 
@@ -198,8 +195,8 @@ Agent::Agent(const Config& config, int obs_dim) : cfg_(config.agent), obs_dim_(o
   critic_scale_.push_back(1.0f);
   backprop_ = backprop::supported(*actor_) && backprop::supported(*critic1_) ? Backprop::hand_derived
                                                                             : Backprop::autograd;
-  critic_grads_.resize(critic_params_.size());
-  actor_grads_.resize(actor_->parameters().size());
+  for (const auto& p : critic_params_) critic_grads_.push_back(torch::zeros_like(p).detach());
+  for (const auto& p : actor_->parameters()) actor_grads_.push_back(torch::zeros_like(p).detach());
   actor_opt_ = std::make_unique<FusedAdam>(actor_->parameters(), cfg_.actor_lr, cfg_.actor_weight_decay);
   critic_opt_ = std::make_unique<FusedAdam>(critic_params_, cfg_.critic_lr, cfg_.critic_weight_decay);
 }
@@ -245,9 +242,6 @@ double Agent::actor_gradients(const pendulum::TransitionBatch& b, pendulum::Rng&
 }
 
 UpdateStats Agent::update(const pendulum::TransitionBatch& b, pendulum::Rng& rng, std::vector<double>* td_abs) {
-  // The hand-derived passes make inference tensors: keep their in-place work in inference mode.
-  std::optional<c10::InferenceMode> inference;
-  if (backprop_ == Backprop::hand_derived) inference.emplace();
   UpdateStats stats;
   stats.critic_loss = critic_gradients(b, rng, backprop_, td_abs);
   if (cfg_.grad_clip > 0) clip_grad_norm(critic_grads_, cfg_.grad_clip);
@@ -293,7 +287,10 @@ double Agent::critic_gradients_autograd(const pendulum::TransitionBatch& b, std:
   if (td3_) critic_loss = critic_loss + (weight * (critic_value(critic2_, obs, action) - target).square()).mean();
   for (auto& p : critic_params_) p.mutable_grad().reset();
   critic_loss.backward();
-  for (std::size_t i = 0; i < critic_params_.size(); ++i) critic_grads_[i] = critic_params_[i].grad();
+  {
+    torch::NoGradGuard no_grad;
+    for (std::size_t i = 0; i < critic_params_.size(); ++i) critic_grads_[i].copy_(critic_params_[i].grad());
+  }
   if (td_abs) {
     const auto td = td1.detach().abs().to(torch::kDouble).contiguous();
     td_abs->assign(td.data_ptr<double>(), td.data_ptr<double>() + n);
@@ -327,85 +324,83 @@ double Agent::actor_gradients_autograd(const pendulum::TransitionBatch& b) {
   for (auto& p : params) p.mutable_grad().reset();
   actor_loss.backward();
   for (auto& p : critic_params_) p.requires_grad_(true);
+  torch::NoGradGuard no_grad;
   for (std::size_t i = 0; i < params.size(); ++i) {
-    actor_grads_[i] = params[i].grad().defined() ? params[i].grad() : torch::zeros_like(params[i]);
+    if (params[i].grad().defined()) {
+      actor_grads_[i].copy_(params[i].grad());
+    } else {
+      actor_grads_[i].zero_();
+    }
   }
   return actor_loss.item<double>();
 }
 
-// ---- hand-derived: the same losses, one op per matrix product or activation -------------
-// Elementwise work on [n, 1] columns is plain loops over the contiguous float data.
+// ---- hand-derived: the same losses on raw buffers (backprop.hpp) -------------------------
 
-torch::Tensor Agent::critic_input(const float* obs, const float* action, std::int64_t n) const {
+void Agent::critic_input(backprop::Trace& trace, const float* obs, const float* action, std::int64_t n) const {
   const std::int64_t w = obs_dim_ + 1;
-  auto in = empty_matrix(n, w);
-  float* x = in.data_ptr<float>();
+  float* x = trace.input(n, w);
   for (std::int64_t i = 0; i < n; ++i) {
     for (int k = 0; k < obs_dim_; ++k) x[i * w + k] = obs[i * obs_dim_ + k] * critic_scale_[k];
     x[i * w + obs_dim_] = action[i] * critic_scale_[obs_dim_];
   }
-  return in;
 }
 
-// pi(obs) [n, 1]; an odd actor runs one pass over [x; -x].
-torch::Tensor Agent::actor_action_hand(const MlpNetImpl& actor, const float* obs, std::int64_t n) {
-  const std::int64_t rows = actor.odd ? 2 * n : n, d = obs_dim_;
-  auto in = empty_matrix(rows, d);
-  float* x = in.data_ptr<float>();
+// pi(obs) [n]; an odd actor runs one pass over [x; -x]. Valid until the trace's next use.
+const float* Agent::actor_action_hand(const MlpNetImpl& actor, backprop::Trace& trace, const float* obs,
+                                      std::int64_t n) {
+  const std::int64_t d = obs_dim_;
+  float* x = trace.input(actor.odd ? 2 * n : n, d);
   for (std::int64_t i = 0; i < n * d; ++i) x[i] = obs[i] * actor_scale_[i % d];
   if (actor.odd) {
     for (std::int64_t i = 0; i < n * d; ++i) x[n * d + i] = -x[i];
   }
-  const auto z = backprop::forward(actor, in).output();
+  const float* z = trace.forward(actor);
   if (!actor.odd) return z;
-  auto a = empty_matrix(n, 1);
-  const float* zp = z.data_ptr<float>();
-  float* ap = a.data_ptr<float>();
-  for (std::int64_t i = 0; i < n; ++i) ap[i] = 0.5f * (zp[i] - zp[n + i]);
-  return a;
+  action_.resize(n);
+  for (std::int64_t i = 0; i < n; ++i) action_[i] = 0.5f * (z[i] - z[n + i]);
+  return action_.data();
 }
 
 double Agent::critic_gradients_hand(const pendulum::TransitionBatch& b, std::vector<double>* td_abs) {
   const auto n = static_cast<std::int64_t>(b.size);
   // y = r + gamma^n (1 - terminated) Q'(s', pi'(s') [+ clipped noise]); TD3 takes the smaller Q'.
-  auto next_action = actor_action_hand(*actor_target_, b.next_obs.data(), n);
-  float* na = next_action.data_ptr<float>();
+  const float* pi_next = actor_action_hand(*actor_target_, target_actor_trace_, b.next_obs.data(), n);
+  next_action_.assign(pi_next, pi_next + n);
   if (td3_ && cfg_.target_noise > 0) {
-    for (std::int64_t i = 0; i < n; ++i) na[i] = std::clamp(na[i] + noise_[i], -1.0f, 1.0f);
+    for (std::int64_t i = 0; i < n; ++i) next_action_[i] = std::clamp(next_action_[i] + noise_[i], -1.0f, 1.0f);
   }
-  const auto next_in = critic_input(b.next_obs.data(), na, n);
-  const auto next_q1 = backprop::forward(*critic1_target_, next_in).output();
-  torch::Tensor next_q2;
-  if (td3_) next_q2 = backprop::forward(*critic2_target_, next_in).output();
-  std::vector<float> target(n);
-  for (std::int64_t i = 0; i < n; ++i) {
-    float q = next_q1.data_ptr<float>()[i];
-    if (td3_) q = std::min(q, next_q2.data_ptr<float>()[i]);
-    target[i] = b.reward[i] + b.discount[i] * (1.0f - b.terminated[i]) * q;
-  }
-  // L = mean(w * (Q(s, a) - y)^2) per critic; dL/dQ = 2 w (Q - y) / n.
-  const auto in = critic_input(b.obs.data(), b.action.data(), n);
-  double loss = 0.0;
+  MlpNet* targets[2] = {&critic1_target_, &critic2_target_};
   MlpNet* critics[2] = {&critic1_, &critic2_};
+  const int count = td3_ ? 2 : 1;
+  target_.resize(n);
+  for (int c = 0; c < count; ++c) {
+    critic_input(target_critic_trace_[c], b.next_obs.data(), next_action_.data(), n);
+    const float* q = target_critic_trace_[c].forward(**targets[c]);
+    for (std::int64_t i = 0; i < n; ++i) target_[i] = c == 0 ? q[i] : std::min(target_[i], q[i]);
+  }
+  for (std::int64_t i = 0; i < n; ++i) target_[i] = b.reward[i] + b.discount[i] * (1.0f - b.terminated[i]) * target_[i];
+
+  // L = mean(w (Q(s, a) - y)^2) per critic; dL/dQ = 2 w (Q - y) / n.
+  double loss = 0.0;
   const std::size_t per_critic = critic1_->parameters().size();
-  for (int c = 0; c < (td3_ ? 2 : 1); ++c) {
-    const MlpNetImpl& critic = **critics[c];
-    const auto trace = backprop::forward(critic, in);
-    const float* q = trace.output().data_ptr<float>();
-    auto grad = empty_matrix(n, 1);
-    float* g = grad.data_ptr<float>();
+  grad_q_.resize(n);
+  for (int c = 0; c < count; ++c) {
+    auto& trace = critic_trace_[c];
+    critic_input(trace, b.obs.data(), b.action.data(), n);
+    const float* q = trace.forward(**critics[c]);
     double sum = 0.0;
     for (std::int64_t i = 0; i < n; ++i) {
-      const float td = q[i] - target[i];
+      const float td = q[i] - target_[i];
       sum += static_cast<double>(b.weight[i]) * td * td;
-      g[i] = 2.0f * b.weight[i] * td / static_cast<float>(n);
+      grad_q_[i] = 2.0f * b.weight[i] * td / static_cast<float>(n);
     }
     if (c == 0 && td_abs) {
       td_abs->resize(n);
-      for (std::int64_t i = 0; i < n; ++i) (*td_abs)[i] = std::abs(static_cast<double>(q[i] - target[i]));
+      for (std::int64_t i = 0; i < n; ++i) (*td_abs)[i] = std::abs(static_cast<double>(q[i] - target_[i]));
     }
     loss += sum / static_cast<double>(n);
-    backprop::backward(critic, trace, grad, critic_grads_.data() + c * per_critic, false);
+    trace.backward(**critics[c], grad_q_.data(), critic_grads_.data() + c * per_critic, nullptr);
   }
   return loss;
 }
@@ -416,8 +411,7 @@ double Agent::actor_gradients_hand(const pendulum::TransitionBatch& b) {
   const bool temporal = cfg_.smooth_temporal > 0, spatial = cfg_.smooth_spatial > 0;
   const std::int64_t blocks = 1 + temporal + spatial, m = blocks * n;  // actions: [s; s'; s + e]
   const bool odd = actor_->odd;
-  auto in = empty_matrix(odd ? 2 * m : m, d);
-  float* x = in.data_ptr<float>();
+  float* x = actor_trace_.input(odd ? 2 * m : m, d);
   for (std::int64_t i = 0; i < n * d; ++i) {
     const float s = actor_scale_[i % d];
     x[i] = b.obs[i] * s;
@@ -427,25 +421,26 @@ double Agent::actor_gradients_hand(const pendulum::TransitionBatch& b) {
   if (odd) {
     for (std::int64_t i = 0; i < m * d; ++i) x[m * d + i] = -x[i];
   }
-  const auto trace = backprop::forward(*actor_, in);
-  const float* z = trace.output().data_ptr<float>();
-  std::vector<float> a(m);
-  for (std::int64_t r = 0; r < m; ++r) a[r] = odd ? 0.5f * (z[r] - z[m + r]) : z[r];
+  const float* z = actor_trace_.forward(*actor_);
+  action_.resize(m);
+  for (std::int64_t r = 0; r < m; ++r) action_[r] = odd ? 0.5f * (z[r] - z[m + r]) : z[r];
+  const float* a = action_.data();
 
   // L = -mean Q(s, pi(s)) + w_t mean (pi(s) - pi(s'))^2 + w_s mean (pi(s) - pi(s + e))^2.
-  const auto critic_in = critic_input(b.obs.data(), a.data(), n);
-  const auto critic_trace = backprop::forward(*critic1_, critic_in);
-  const float* q = critic_trace.output().data_ptr<float>();
-  auto grad_q = torch::full({n, 1}, -1.0f / static_cast<float>(n));
-  const auto grad_in = backprop::backward(*critic1_, critic_trace, grad_q, nullptr, true);
-  const float* gin = grad_in.data_ptr<float>();
+  critic_input(actor_critic_trace_, b.obs.data(), a, n);
+  const float* q = actor_critic_trace_.forward(*critic1_);
+  double q_sum = 0.0;
+  for (std::int64_t i = 0; i < n; ++i) q_sum += q[i];
+  grad_q_.assign(n, -1.0f / static_cast<float>(n));
+  grad_in_.resize(n * (d + 1));
+  actor_critic_trace_.backward(*critic1_, grad_q_.data(), nullptr, grad_in_.data());
 
-  std::vector<float> ga(m);
-  double q_sum = 0.0, temporal_sum = 0.0, spatial_sum = 0.0;
+  std::vector<float>& ga = grad_action_;
+  ga.resize(odd ? 2 * m : m);
+  double temporal_sum = 0.0, spatial_sum = 0.0;
   const float inv_n = 1.0f / static_cast<float>(n);
   for (std::int64_t i = 0; i < n; ++i) {
-    q_sum += q[i];
-    ga[i] = gin[i * (d + 1) + d];
+    ga[i] = grad_in_[i * (d + 1) + d];
     if (temporal) {
       const float diff = a[i] - a[n + i];
       temporal_sum += static_cast<double>(diff) * diff;
@@ -462,13 +457,13 @@ double Agent::actor_gradients_hand(const pendulum::TransitionBatch& b) {
       ga[j] = -g;
     }
   }
-  auto grad_z = empty_matrix(odd ? 2 * m : m, 1);
-  float* gz = grad_z.data_ptr<float>();
-  for (std::int64_t r = 0; r < m; ++r) {
-    gz[r] = odd ? 0.5f * ga[r] : ga[r];
-    if (odd) gz[m + r] = -0.5f * ga[r];
+  if (odd) {  // a = (z_top - z_bottom) / 2
+    for (std::int64_t r = 0; r < m; ++r) {
+      ga[r] *= 0.5f;
+      ga[m + r] = -ga[r];
+    }
   }
-  backprop::backward(*actor_, trace, grad_z, actor_grads_.data(), false);
+  actor_trace_.backward(*actor_, ga.data(), actor_grads_.data(), nullptr);
   const double nd = static_cast<double>(n);
   return -q_sum / nd + cfg_.smooth_temporal * temporal_sum / nd + cfg_.smooth_spatial * spatial_sum / nd;
 }

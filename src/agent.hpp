@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "backprop.hpp"
 #include "config.hpp"
 #include "pendulum/mlp.hpp"
 #include "pendulum/replay_buffer.hpp"
@@ -111,8 +112,8 @@ class Agent {
   double actor_gradients_autograd(const pendulum::TransitionBatch& b);
   double critic_gradients_hand(const pendulum::TransitionBatch& b, std::vector<double>* td_abs);
   double actor_gradients_hand(const pendulum::TransitionBatch& b);
-  torch::Tensor actor_action_hand(const MlpNetImpl& actor, const float* obs, std::int64_t n);
-  torch::Tensor critic_input(const float* obs, const float* action, std::int64_t n) const;
+  const float* actor_action_hand(const MlpNetImpl& actor, backprop::Trace& trace, const float* obs, std::int64_t n);
+  void critic_input(backprop::Trace& trace, const float* obs, const float* action, std::int64_t n) const;
   void soft_update();
 
   AgentConfig cfg_;
@@ -125,6 +126,9 @@ class Agent {
   std::vector<torch::Tensor> critic_grads_, actor_grads_;
   std::vector<float> actor_scale_, critic_scale_;  // input scales, as the networks' input_scale
   Backprop backprop_ = Backprop::autograd;
+  // Workspaces of the hand-derived passes, reused across updates.
+  backprop::Trace target_actor_trace_, target_critic_trace_[2], critic_trace_[2], actor_trace_, actor_critic_trace_;
+  std::vector<float> next_action_, target_, grad_q_, grad_in_, action_, grad_action_;
   std::int64_t updates_ = 0;
   std::vector<float> noise_;    // target-policy smoothing draws
   std::vector<float> perturb_;  // CAPS state perturbations

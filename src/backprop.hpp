@@ -1,38 +1,55 @@
-// Hand-derived forward and backward passes of a norm-free MlpNet, on libtorch ops without
-// autograd. For 64x64 networks libtorch's per-op cost, not the arithmetic, bounds an update:
-// autograd records and replays about three ops per forward op, this runs one op per matrix
-// product or activation. Tested against autograd (tests/cpp/test_backprop.cpp).
+// Hand-derived forward and backward passes of a norm-free MlpNet on raw float buffers.
+// For 64x64 networks a libtorch op costs more to dispatch than to compute, so these passes
+// call the BLAS sgemm inside libtorch directly and fuse the elementwise work into loops:
+// one update is then a dozen matrix products and no tensor allocations. Tested against
+// autograd (tests/cpp/test_backprop.cpp).
 //
 // Layer j: x_{j+1} = act_j(x_j W_j^T + b_j), x_0 = the scaled input. Backward from
 // g = dL/dx_{j+1}: g <- g * act_j'(x_{j+1}) (written in terms of the output), then
-// dL/dW_j = g^T x_j, dL/db_j = sum_rows g, dL/dx_j = g W_j.
+// dL/dW_j = g^T x_j, dL/db_j = sum over rows of g, dL/dx_j = g W_j.
 #pragma once
 
 #include <torch/torch.h>
 
+#include <cstdint>
 #include <vector>
 
-#include "agent.hpp"
+namespace trainer {
+class MlpNetImpl;
+}
 
 namespace trainer::backprop {
 
 // Whether these passes compute `net` (they do not cover layer or batch norm).
 bool supported(const MlpNetImpl& net);
 
-// The layer outputs of one forward pass of the body (no odd symmetrisation):
-// x[0] = scaled input [rows, in], x[j + 1] = output of layer j [rows, width_j].
-struct Trace {
-  std::vector<torch::Tensor> x;
-  const torch::Tensor& output() const { return x.back(); }
+// C [m, n] = op(A) op(B), row-major float32 with leading dimensions lda, ldb, ldc; op(X) is
+// X^T where asked. Runs libtorch's BLAS sgemm (MKL in the x86 wheels) when the library exports
+// it, else at::mm.
+void matmul(bool transpose_a, bool transpose_b, std::int64_t m, std::int64_t n, std::int64_t k, const float* a,
+            std::int64_t lda, const float* b, std::int64_t ldb, float* c, std::int64_t ldc);
+bool uses_blas_directly();  // whether matmul found the sgemm symbol
+
+// One forward pass of the body (no odd symmetrisation), kept for its backward pass. Buffers
+// grow to the largest batch seen and are reused.
+class Trace {
+ public:
+  // The input buffer [rows, width]: fill it with the scaled network input, then forward().
+  float* input(std::int64_t rows, std::int64_t width);
+  // Runs the net on the input; returns its output [rows, out].
+  const float* forward(const MlpNetImpl& net);
+  const float* output() const { return x_.back().data(); }
+
+  // grad_output [rows, out] = dL/d(output), used as workspace. When param_grads is given,
+  // writes dL/dW_j and dL/db_j into param_grads[2j] and [2j + 1] (contiguous float tensors in
+  // the order of net.parameters()). When input_grad is given, writes dL/d(raw input), that is
+  // the gradient by the scaled input times input_scale, into it [rows, in].
+  void backward(const MlpNetImpl& net, float* grad_output, torch::Tensor* param_grads, float* input_grad);
+
+ private:
+  std::int64_t rows_ = 0;
+  std::vector<std::vector<float>> x_;  // x_[j]: input of layer j; x_.back(): the output
+  std::vector<float> grad_a_, grad_b_;
 };
-
-// `scaled_input` [rows, in] is the network input already multiplied by input_scale.
-Trace forward(const MlpNetImpl& net, torch::Tensor scaled_input);
-
-// Backpropagates grad_output = dL/d(output) [rows, out] through the trace. When
-// param_grads is given, writes dL/dW_j, dL/db_j to param_grads[2j], [2j + 1] (the order of
-// net.parameters()). Returns dL/d(raw input) [rows, in] when input_grad, else undefined.
-torch::Tensor backward(const MlpNetImpl& net, const Trace& trace, torch::Tensor grad_output,
-                       torch::Tensor* param_grads, bool input_grad);
 
 }  // namespace trainer::backprop

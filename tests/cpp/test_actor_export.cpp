@@ -1,9 +1,11 @@
 // The core's Eigen MLP must compute what libtorch computes for the same actor (1e-5).
-#include <catch2/catch.hpp>
 #include <sstream>
 
 #include "agent.hpp"
 #include "pendulum/mlp_file.hpp"
+// c10 defines a CHECK macro of its own (an abort-style log check): Catch's must win.
+#undef CHECK
+#include <catch2/catch.hpp>
 
 using namespace trainer;
 

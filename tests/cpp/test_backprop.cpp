@@ -1,7 +1,9 @@
 // The hand-derived gradients (src/backprop.hpp) against autograd on the same losses.
-#include <catch2/catch.hpp>
-
 #include "agent.hpp"
+#include "backprop.hpp"
+// c10 defines a CHECK macro of its own (an abort-style log check): Catch's must win.
+#undef CHECK
+#include <catch2/catch.hpp>
 
 using namespace trainer;
 
@@ -136,4 +138,25 @@ TEST_CASE("hand-derived and autograd updates train the same networks", "[backpro
   Agent normed(with_norm, 2);
   CHECK(normed.backprop() == Backprop::autograd);
   CHECK_THROWS_AS(normed.set_backprop(Backprop::hand_derived), std::invalid_argument);
+}
+
+TEST_CASE("matmul matches at::mm for every transpose, with leading dimensions", "[backprop]") {
+  torch::manual_seed(5);
+  INFO("libtorch's sgemm called directly: " << backprop::uses_blas_directly());
+  const std::int64_t m = 37, n = 19, k = 53;
+  for (bool ta : {false, true}) {
+    for (bool tb : {false, true}) {
+      // stored with a padded leading dimension, as a sub-block of a wider buffer
+      const auto a_store = torch::randn({ta ? k : m, (ta ? m : k) + 3});
+      const auto b_store = torch::randn({tb ? n : k, (tb ? k : n) + 2});
+      const auto a = a_store.slice(1, 0, ta ? m : k), b = b_store.slice(1, 0, tb ? k : n);
+      const auto expected = at::mm(ta ? a.t() : a, tb ? b.t() : b);
+      auto c = torch::full({m, n + 4}, 7.0f);
+      backprop::matmul(ta, tb, m, n, k, a_store.data_ptr<float>(), a_store.size(1), b_store.data_ptr<float>(),
+                       b_store.size(1), c.data_ptr<float>(), c.size(1));
+      INFO("transpose a " << ta << ", b " << tb);
+      CHECK(torch::allclose(c.slice(1, 0, n), expected, 1e-5, 1e-4));
+      CHECK(torch::all(c.slice(1, n) == 7.0f).item<bool>());  // the padding is untouched
+    }
+  }
 }
