@@ -42,7 +42,7 @@ struct AgentConfig {
   double target_noise = 0.2;                 // target-policy smoothing noise SD (td3), action units
   double target_noise_clip = 0.5;            // clip of the smoothing noise (td3), action units
   double smooth_temporal = 1.0;              // actor loss weight on (pi(s) - pi(s'))^2 (CAPS), 1/action^2
-  double smooth_spatial = 1.0;               // actor loss weight on (pi(s) - pi(s + e))^2 (CAPS), 1/action^2
+  double smooth_spatial = 0.3;               // actor loss weight on (pi(s) - pi(s + e))^2 (CAPS), 1/action^2
   double smooth_sigma = 0.05;                // SD of e, in network-input units (after obs scaling)
   double obs_scale_theta = 10.0;             // network input = theta * this, 1/rad
   double obs_scale_omega = 2.0;              // network input = omega * this, s/rad
