@@ -212,8 +212,8 @@ torch::Tensor column(const std::vector<float>& v, std::int64_t n, std::int64_t w
 }  // namespace
 
 void Agent::draw_target_noise(std::size_t n, pendulum::Rng& rng) {
-  noise_.assign(n, 0.0f);
   if (!td3_ || cfg_.target_noise <= 0) return;
+  noise_.resize(n);
   const double clip = cfg_.target_noise_clip;
   for (auto& x : noise_) x = static_cast<float>(std::clamp(cfg_.target_noise * rng.normal(), -clip, clip));
 }
@@ -383,7 +383,7 @@ double Agent::critic_gradients_hand(const pendulum::TransitionBatch& b, std::vec
 
   // L = mean(w (Q(s, a) - y)^2) per critic; dL/dQ = 2 w (Q - y) / n.
   double loss = 0.0;
-  const std::size_t per_critic = critic1_->parameters().size();
+  const std::size_t per_critic = critic_grads_.size() / count;
   grad_q_.resize(n);
   for (int c = 0; c < count; ++c) {
     auto& trace = critic_trace_[c];
