@@ -19,6 +19,7 @@ using SgemmFn = void (*)(const char*, const char*, const int*, const int*, const
 SgemmFn find_sgemm() { return reinterpret_cast<SgemmFn>(dlsym(RTLD_DEFAULT, "sgemm_")); }
 
 const SgemmFn sgemm = find_sgemm();
+bool direct_blas_disabled = false;
 
 Activation layer_activation(const MlpNetImpl& net, std::size_t j) {
   if (j + 1 < net.linears.size()) return net.activation;
@@ -71,11 +72,13 @@ void activation_backward(Activation a, float* g, const float* y, std::int64_t co
 
 bool supported(const MlpNetImpl& net) { return net.layer_norms.empty() && net.batch_norms.empty(); }
 
-bool uses_blas_directly() { return sgemm != nullptr; }
+bool uses_blas_directly() { return sgemm != nullptr && !direct_blas_disabled; }
+
+void disable_direct_blas(bool disable) { direct_blas_disabled = disable; }
 
 void matmul(bool ta, bool tb, std::int64_t m, std::int64_t n, std::int64_t k, const float* a, std::int64_t lda,
             const float* b, std::int64_t ldb, float* c, std::int64_t ldc) {
-  if (sgemm) {
+  if (uses_blas_directly()) {
     // Row-major C = op(A) op(B) is column-major C^T = op(B)^T op(A)^T: swap the operands.
     const char opa = ta ? 'T' : 'N', opb = tb ? 'T' : 'N';
     const int M = static_cast<int>(n), N = static_cast<int>(m), K = static_cast<int>(k);

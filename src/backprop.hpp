@@ -28,7 +28,10 @@ bool supported(const MlpNetImpl& net);
 // it, else at::mm.
 void matmul(bool transpose_a, bool transpose_b, std::int64_t m, std::int64_t n, std::int64_t k, const float* a,
             std::int64_t lda, const float* b, std::int64_t ldb, float* c, std::int64_t ldc);
-bool uses_blas_directly();  // whether matmul found the sgemm symbol
+bool uses_blas_directly();  // whether matmul calls sgemm (found, and not disabled below)
+// Routes matmul through at::mm even where sgemm is found: the path of wheels that do not
+// export it, for tests.
+void disable_direct_blas(bool disable);
 
 // One forward pass of the body (no odd symmetrisation), kept for its backward pass. Buffers
 // grow to the largest batch seen and are reused.

@@ -142,6 +142,9 @@ TEST_CASE("hand-derived and autograd updates train the same networks", "[backpro
 
 TEST_CASE("matmul matches at::mm for every transpose, with leading dimensions", "[backprop]") {
   torch::manual_seed(5);
+  const bool fallback = GENERATE(false, true);  // sgemm directly (where found), then at::mm
+  backprop::disable_direct_blas(fallback);
+  if (fallback) CHECK_FALSE(backprop::uses_blas_directly());
   INFO("libtorch's sgemm called directly: " << backprop::uses_blas_directly());
   const std::int64_t m = 37, n = 19, k = 53;
   for (bool ta : {false, true}) {
@@ -159,4 +162,12 @@ TEST_CASE("matmul matches at::mm for every transpose, with leading dimensions", 
       CHECK(torch::all(c.slice(1, n) == 7.0f).item<bool>());  // the padding is untouched
     }
   }
+  backprop::disable_direct_blas(false);
+}
+
+TEST_CASE("hand-derived gradients match autograd through the at::mm fallback", "[backprop]") {
+  backprop::disable_direct_blas(true);
+  REQUIRE_FALSE(backprop::uses_blas_directly());
+  check_gradients(Config{});
+  backprop::disable_direct_blas(false);
 }
