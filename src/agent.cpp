@@ -51,6 +51,11 @@ void clip_grad_norm(std::vector<torch::Tensor>& grads, double max_norm) {
   if (coef < 1.0) at::_foreach_mul_(grads, coef);
 }
 
+// A batch column [n, width] as a tensor over the batch's own memory.
+torch::Tensor column(const std::vector<float>& v, std::int64_t n, std::int64_t width) {
+  return torch::from_blob(const_cast<float*>(v.data()), {n, width}, torch::kFloat);
+}
+
 }  // namespace
 
 FusedAdam::FusedAdam(std::vector<torch::Tensor> params, double lr, double weight_decay)
@@ -193,8 +198,7 @@ Agent::Agent(const Config& config, int obs_dim) : cfg_(config.agent), obs_dim_(o
   actor_scale_ = scale;
   critic_scale_ = scale;
   critic_scale_.push_back(1.0f);
-  backprop_ = backprop::supported(*actor_) && backprop::supported(*critic1_) ? Backprop::hand_derived
-                                                                            : Backprop::autograd;
+  backprop_ = hand_derived_applies() ? Backprop::hand_derived : Backprop::autograd;
   for (const auto& p : critic_params_) critic_grads_.push_back(torch::zeros_like(p).detach());
   for (const auto& p : actor_->parameters()) actor_grads_.push_back(torch::zeros_like(p).detach());
   actor_opt_ = std::make_unique<FusedAdam>(actor_->parameters(), cfg_.actor_lr, cfg_.actor_weight_decay);
@@ -204,12 +208,6 @@ Agent::Agent(const Config& config, int obs_dim) : cfg_(config.agent), obs_dim_(o
 torch::Tensor Agent::critic_value(MlpNet& critic, const torch::Tensor& obs, const torch::Tensor& action) {
   return critic->forward(torch::cat({obs, action}, 1));
 }
-
-namespace {
-torch::Tensor column(const std::vector<float>& v, std::int64_t n, std::int64_t width) {
-  return torch::from_blob(const_cast<float*>(v.data()), {n, width}, torch::kFloat);
-}
-}  // namespace
 
 void Agent::draw_target_noise(std::size_t n, pendulum::Rng& rng) {
   if (!td3_ || cfg_.target_noise <= 0) return;
@@ -223,8 +221,10 @@ void Agent::draw_perturbations(std::size_t n, pendulum::Rng& rng) {
   for (auto& x : perturb_) x = static_cast<float>(cfg_.smooth_sigma * rng.normal());
 }
 
+bool Agent::hand_derived_applies() const { return backprop::supported(*actor_) && backprop::supported(*critic1_); }
+
 void Agent::set_backprop(Backprop how) {
-  if (how == Backprop::hand_derived && !(backprop::supported(*actor_) && backprop::supported(*critic1_))) {
+  if (how == Backprop::hand_derived && !hand_derived_applies()) {
     throw std::invalid_argument("hand-derived gradients do not cover layer or batch norm");
   }
   backprop_ = how;

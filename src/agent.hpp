@@ -106,6 +106,7 @@ class Agent {
 
  private:
   torch::Tensor critic_value(MlpNet& critic, const torch::Tensor& obs, const torch::Tensor& action);
+  bool hand_derived_applies() const;
   void draw_target_noise(std::size_t n, pendulum::Rng& rng);
   void draw_perturbations(std::size_t n, pendulum::Rng& rng);
   double critic_gradients_autograd(const pendulum::TransitionBatch& b, std::vector<double>* td_abs);
