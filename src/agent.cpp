@@ -389,15 +389,14 @@ double Agent::critic_gradients_hand(const pendulum::TransitionBatch& b, std::vec
     auto& trace = critic_trace_[c];
     critic_input(trace, b.obs.data(), b.action.data(), n);
     const float* q = trace.forward(**critics[c]);
+    const bool keep_td = c == 0 && td_abs;
+    if (keep_td) td_abs->resize(n);
     double sum = 0.0;
     for (std::int64_t i = 0; i < n; ++i) {
       const float td = q[i] - target_[i];
       sum += static_cast<double>(b.weight[i]) * td * td;
       grad_q_[i] = 2.0f * b.weight[i] * td / static_cast<float>(n);
-    }
-    if (c == 0 && td_abs) {
-      td_abs->resize(n);
-      for (std::int64_t i = 0; i < n; ++i) (*td_abs)[i] = std::abs(static_cast<double>(q[i] - target_[i]));
+      if (keep_td) (*td_abs)[i] = std::abs(static_cast<double>(td));
     }
     loss += sum / static_cast<double>(n);
     trace.backward(**critics[c], grad_q_.data(), critic_grads_.data() + c * per_critic, nullptr);
@@ -411,20 +410,13 @@ double Agent::actor_gradients_hand(const pendulum::TransitionBatch& b) {
   const bool temporal = cfg_.smooth_temporal > 0, spatial = cfg_.smooth_spatial > 0;
   const std::int64_t blocks = 1 + temporal + spatial, m = blocks * n;  // actions: [s; s'; s + e]
   const bool odd = actor_->odd;
-  float* x = actor_trace_.input(odd ? 2 * m : m, d);
+  actor_obs_.resize(m * d);
   for (std::int64_t i = 0; i < n * d; ++i) {
-    const float s = actor_scale_[i % d];
-    x[i] = b.obs[i] * s;
-    if (temporal) x[n * d + i] = b.next_obs[i] * s;
-    if (spatial) x[(blocks - 1) * n * d + i] = (b.obs[i] + perturb_[i] / s) * s;
+    actor_obs_[i] = b.obs[i];
+    if (temporal) actor_obs_[n * d + i] = b.next_obs[i];
+    if (spatial) actor_obs_[(blocks - 1) * n * d + i] = b.obs[i] + perturb_[i] / actor_scale_[i % d];
   }
-  if (odd) {
-    for (std::int64_t i = 0; i < m * d; ++i) x[m * d + i] = -x[i];
-  }
-  const float* z = actor_trace_.forward(*actor_);
-  action_.resize(m);
-  for (std::int64_t r = 0; r < m; ++r) action_[r] = odd ? 0.5f * (z[r] - z[m + r]) : z[r];
-  const float* a = action_.data();
+  const float* a = actor_action_hand(*actor_, actor_trace_, actor_obs_.data(), m);
 
   // L = -mean Q(s, pi(s)) + w_t mean (pi(s) - pi(s'))^2 + w_s mean (pi(s) - pi(s + e))^2.
   critic_input(actor_critic_trace_, b.obs.data(), a, n);

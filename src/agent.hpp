@@ -129,7 +129,7 @@ class Agent {
   Backprop backprop_ = Backprop::autograd;
   // Workspaces of the hand-derived passes, reused across updates.
   backprop::Trace target_actor_trace_, target_critic_trace_[2], critic_trace_[2], actor_trace_, actor_critic_trace_;
-  std::vector<float> next_action_, target_, grad_q_, grad_in_, action_, grad_action_;
+  std::vector<float> next_action_, target_, grad_q_, grad_in_, action_, grad_action_, actor_obs_;
   std::int64_t updates_ = 0;
   std::vector<float> noise_;    // target-policy smoothing draws
   std::vector<float> perturb_;  // CAPS state perturbations
