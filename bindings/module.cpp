@@ -438,7 +438,7 @@ PYBIND11_MODULE(_core, m) {
            },
            py::arg("x"));
 
-  m.def("load_mlp", &load_mlp, py::arg("path"), "Read an actor file (format: include/pendulum/mlp_file.hpp).");
+  m.def("load_mlp", &load_mlp, py::arg("path"), "Read an actor file (format: include/pendulum/learning/mlp_file.hpp).");
   m.def("save_mlp", &save_mlp, py::arg("path"), py::arg("mlp"), "Write an actor file atomically.");
 
   // ---- Closed-loop simulation -------------------------------------------------------

@@ -10,8 +10,8 @@
 
 #include "backprop.hpp"
 #include "config.hpp"
-#include "pendulum/mlp.hpp"
-#include "pendulum/replay_buffer.hpp"
+#include "pendulum/learning/mlp.hpp"
+#include "pendulum/learning/replay_buffer.hpp"
 #include "pendulum/rng.hpp"
 
 namespace trainer {

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "pendulum/params.hpp"
+#include "pendulum/model/params.hpp"
 
 namespace trainer {
 

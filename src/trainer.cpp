@@ -16,10 +16,10 @@
 
 #include "agent.hpp"
 #include "pendulum/environment.hpp"
-#include "pendulum/mlp_file.hpp"
-#include "pendulum/n_step.hpp"
+#include "pendulum/learning/mlp_file.hpp"
+#include "pendulum/learning/n_step.hpp"
 #include "pendulum/policy.hpp"
-#include "pendulum/prioritized_replay_buffer.hpp"
+#include "pendulum/learning/prioritized_replay_buffer.hpp"
 #include "pendulum/simulate.hpp"
 
 namespace fs = std::filesystem;

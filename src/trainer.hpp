@@ -5,8 +5,8 @@
 #include <string>
 
 #include "config.hpp"
-#include "pendulum/mlp.hpp"
-#include "pendulum/params.hpp"
+#include "pendulum/learning/mlp.hpp"
+#include "pendulum/model/params.hpp"
 
 namespace trainer {
 

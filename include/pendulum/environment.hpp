@@ -4,7 +4,7 @@
 #include <array>
 #include <cstdint>
 
-#include "pendulum/model.hpp"
+#include "pendulum/model/model.hpp"
 
 namespace pendulum {
 

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "pendulum/mlp.hpp"
+#include "pendulum/learning/mlp.hpp"
 
 namespace pendulum {
 

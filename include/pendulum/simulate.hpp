@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "pendulum/model.hpp"
+#include "pendulum/model/model.hpp"
 
 namespace pendulum {
 

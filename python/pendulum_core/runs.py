@@ -1,5 +1,5 @@
 """Trained runs from ./build/train: their config, actor, logs, and closed-loop evaluation.
-Needs no torch: the actor file is read by the C++ core (include/pendulum/mlp_file.hpp)."""
+Needs no torch: the actor file is read by the C++ core (include/pendulum/learning/mlp_file.hpp)."""
 
 from __future__ import annotations
 

@@ -2,7 +2,7 @@
 #include <sstream>
 
 #include "agent.hpp"
-#include "pendulum/mlp_file.hpp"
+#include "pendulum/learning/mlp_file.hpp"
 // c10 defines a CHECK macro of its own (an abort-style log check): Catch's must win.
 #undef CHECK
 #include <catch2/catch.hpp>

@@ -1,7 +1,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 
-#include "pendulum/dynamics.hpp"
+#include "pendulum/model/dynamics.hpp"
 
 using namespace pendulum;
 

@@ -1,7 +1,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 
-#include "pendulum/mlp.hpp"
+#include "pendulum/learning/mlp.hpp"
 
 using namespace pendulum;
 

@@ -1,7 +1,7 @@
 #include <catch2/catch.hpp>
 #include <sstream>
 
-#include "pendulum/mlp_file.hpp"
+#include "pendulum/learning/mlp_file.hpp"
 
 using namespace pendulum;
 

@@ -1,7 +1,7 @@
 #include <catch2/catch.hpp>
 #include <vector>
 
-#include "pendulum/n_step.hpp"
+#include "pendulum/learning/n_step.hpp"
 
 using namespace pendulum;
 

@@ -1,7 +1,7 @@
 #include <catch2/catch.hpp>
 #include <string>
 
-#include "pendulum/params.hpp"
+#include "pendulum/model/params.hpp"
 
 using namespace pendulum;
 

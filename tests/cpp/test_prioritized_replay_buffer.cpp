@@ -2,7 +2,7 @@
 #include <cmath>
 #include <vector>
 
-#include "pendulum/prioritized_replay_buffer.hpp"
+#include "pendulum/learning/prioritized_replay_buffer.hpp"
 
 using namespace pendulum;
 

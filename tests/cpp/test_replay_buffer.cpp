@@ -1,7 +1,7 @@
 #include <catch2/catch.hpp>
 #include <vector>
 
-#include "pendulum/replay_buffer.hpp"
+#include "pendulum/learning/replay_buffer.hpp"
 
 using namespace pendulum;
 

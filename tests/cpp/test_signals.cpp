@@ -1,7 +1,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 
-#include "pendulum/model.hpp"
+#include "pendulum/model/model.hpp"
 
 using namespace pendulum;
 

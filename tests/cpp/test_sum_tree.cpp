@@ -1,6 +1,6 @@
 #include <catch2/catch.hpp>
 
-#include "pendulum/sum_tree.hpp"
+#include "pendulum/learning/sum_tree.hpp"
 
 using namespace pendulum;
 

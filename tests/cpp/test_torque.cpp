@@ -3,7 +3,7 @@
 #include <vector>
 
 #include "pendulum/rng.hpp"
-#include "pendulum/torque.hpp"
+#include "pendulum/model/torque.hpp"
 
 using namespace pendulum;
 

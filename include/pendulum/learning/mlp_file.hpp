@@ -24,7 +24,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "pendulum/mlp.hpp"
+#include "pendulum/learning/mlp.hpp"
 
 namespace pendulum {
 

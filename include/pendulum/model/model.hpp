@@ -6,12 +6,12 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "pendulum/dynamics.hpp"
-#include "pendulum/params.hpp"
+#include "pendulum/model/dynamics.hpp"
+#include "pendulum/model/params.hpp"
 #include "pendulum/rng.hpp"
-#include "pendulum/signals.hpp"
-#include "pendulum/state.hpp"
-#include "pendulum/torque.hpp"
+#include "pendulum/model/signals.hpp"
+#include "pendulum/model/state.hpp"
+#include "pendulum/model/torque.hpp"
 
 namespace pendulum {
 

@@ -6,7 +6,7 @@
 
 #include <algorithm>
 
-#include "pendulum/params.hpp"
+#include "pendulum/model/params.hpp"
 
 namespace pendulum {
 

@@ -5,7 +5,7 @@
 
 #include <cmath>
 
-#include "pendulum/params.hpp"
+#include "pendulum/model/params.hpp"
 
 namespace pendulum {
 

@@ -6,7 +6,7 @@
 
 #include <cmath>
 
-#include "pendulum/params.hpp"
+#include "pendulum/model/params.hpp"
 
 namespace pendulum {
 

@@ -12,8 +12,8 @@
 #include <stdexcept>
 #include <string>
 
-#include "pendulum/replay_buffer.hpp"
-#include "pendulum/sum_tree.hpp"
+#include "pendulum/learning/replay_buffer.hpp"
+#include "pendulum/learning/sum_tree.hpp"
 
 namespace pendulum {
 
