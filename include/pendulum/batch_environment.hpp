@@ -2,6 +2,8 @@
 // Environment i after reset(seed) follows exactly Environment(params, seed + i).
 #pragma once
 
+#include <array>
+#include <cmath>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
@@ -19,10 +21,7 @@ struct BatchStepOutput {
   double* reward = nullptr;
   std::uint8_t* terminated = nullptr;
   std::uint8_t* truncated = nullptr;
-  double* tau_nc = nullptr;  // N m
-  double* tau = nullptr;     // N m
-  double* cop = nullptr;     // m
-  double* com = nullptr;     // m
+  std::array<double*, kSignalCount> signals{};  // [n] each, in for_each_signal's order, units as listed there
 };
 
 class BatchEnvironment {
@@ -30,7 +29,7 @@ class BatchEnvironment {
   // autoreset: an environment that terminates or truncates is reset in the same call,
   // from its continuing stream (Gymnasium's "same-step" autoreset).
   BatchEnvironment(const Params& p, int n, std::uint64_t seed = 0, bool autoreset = true)
-      : model_(p), autoreset_(autoreset) {
+      : model_(p), autoreset_(autoreset), noise_(static_cast<std::size_t>(model_.noise_dim())) {
     if (n < 1) throw std::invalid_argument("number of environments must be >= 1, got " + std::to_string(n));
     states_.resize(n);
     rngs_.resize(n);
@@ -39,10 +38,10 @@ class BatchEnvironment {
 
   int size() const { return static_cast<int>(states_.size()); }
   int observation_dim() const { return model_.observation_dim(); }
+  int action_dim() const { return model_.action_dim(); }
   const Model& model() const { return model_; }
   bool autoreset() const { return autoreset_; }
   const std::vector<State>& states() const { return states_; }
-  std::vector<State>& states() { return states_; }
   std::vector<Rng>& rngs() { return rngs_; }
 
   // Reseed environment i with seed + i and draw its initial state.
@@ -50,7 +49,7 @@ class BatchEnvironment {
     for (int i = 0; i < size(); ++i) reset_one(i, seed + static_cast<std::uint64_t>(i));
   }
   // Draw every initial state from the continuing streams (no reseed).
-  void redraw() {
+  void reset() {
     for (int i = 0; i < size(); ++i) states_[i] = model_.initial_state(rngs_[i]);
   }
   void reset_one(int i, std::uint64_t seed) {
@@ -64,35 +63,39 @@ class BatchEnvironment {
     for (int i = 0; i < size(); ++i) model_.observe(states_[i], out + i * d);
   }
 
-  // actions: [n]. All actions are checked before any environment moves.
+  // actions: [n * action_dim]. All actions are checked before any environment moves.
   void step(const double* actions, const BatchStepOutput& out) {
     const int n = size();
     const int d = observation_dim();
-    for (int i = 0; i < n; ++i) {
+    const int m = action_dim();
+    for (int i = 0; i < n * m; ++i) {
       if (!std::isfinite(actions[i])) {
-        throw std::invalid_argument("action[" + std::to_string(i) + "] must be finite, got " +
+        throw std::invalid_argument("action[" + std::to_string(i / m) + "] must be finite, got " +
                                     std::to_string(actions[i]));
       }
     }
     for (int i = 0; i < n; ++i) {
       State& s = states_[i];
-      const StepOutcome r = model_.step(s, actions[i], rngs_[i].normal());
+      model_.draw_noise(rngs_[i], noise_.data());
+      const StepOutcome r = model_.step(s, actions + i * m, noise_.data());
       if (out.final_observation) model_.observe(s, out.final_observation + i * d);
       if (autoreset_ && (r.terminated || r.truncated)) s = model_.initial_state(rngs_[i]);
       model_.observe(s, out.observation + i * d);
       if (out.reward) out.reward[i] = r.reward;
       if (out.terminated) out.terminated[i] = r.terminated;
       if (out.truncated) out.truncated[i] = r.truncated;
-      if (out.tau_nc) out.tau_nc[i] = r.tau_nc;
-      if (out.tau) out.tau[i] = r.tau;
-      if (out.cop) out.cop[i] = r.cop;
-      if (out.com) out.com[i] = r.com;
+      int k = 0;
+      for_each_signal([&](const char*, auto member, const char*, const char*) {
+        if (out.signals[k]) out.signals[k][i] = r.*member;
+        ++k;
+      });
     }
   }
 
  private:
   Model model_;
   bool autoreset_;
+  std::vector<double> noise_;
   std::vector<State> states_;
   std::vector<Rng> rngs_;
 };

@@ -1,15 +1,15 @@
 // A single stance environment: a Model, its State and its own noise stream.
 #pragma once
 
-#include <array>
 #include <cstdint>
+#include <vector>
 
 #include "pendulum/model/model.hpp"
 
 namespace pendulum {
 
-// Observation storage; the first Model::observation_dim() entries are meaningful.
-using Observation = std::array<double, 3>;
+// Observation values, Model::observation_dim() of them.
+using Observation = std::vector<double>;
 
 struct StepResult {
   Observation observation;  // after the step
@@ -18,47 +18,67 @@ struct StepResult {
 
 class Environment {
  public:
-  explicit Environment(const Params& p = {}, std::uint64_t seed = 0) : model_(p), rng_(seed) { reset(seed); }
+  explicit Environment(const Params& p = {}, std::uint64_t seed = 0)
+      : model_(p), rng_(seed), noise_(static_cast<std::size_t>(model_.noise_dim())) {
+    result_.observation.resize(static_cast<std::size_t>(model_.observation_dim()));
+    reset(seed);
+  }
 
   const Model& model() const { return model_; }
   const Params& params() const { return model_.params(); }
   const State& state() const { return state_; }
-  void set_state(const State& s) { state_ = s; }
+  void set_state(const State& s) {
+    model_.check_state(s);
+    state_ = s;
+    observe();
+  }
   Rng& rng() { return rng_; }
 
   // Reseed the stream, then draw the initial state from it.
-  Observation reset(std::uint64_t seed) {
+  const Observation& reset(std::uint64_t seed) {
     rng_.reseed(seed);
     return reset();
   }
   // Draw the initial state from the continuing stream.
-  Observation reset() {
+  const Observation& reset() {
     state_ = model_.initial_state(rng_);
-    return observation();
+    return observe();
   }
 
-  Observation observation() const {
-    Observation o{};
-    model_.observe(state_, o.data());
-    return o;
-  }
+  const Observation& observation() const { return result_.observation; }
 
-  StepResult step(double action) {
-    Model::check_action(action);  // before the draw, so a rejected action leaves the stream as it was
-    return step(action, rng_.normal());
+  // One step under action[0 .. action_dim()), noise drawn from the stream. The result
+  // stays valid until the next call.
+  const StepResult& step(const double* action) {
+    Model::check_action(action[0]);  // before the draws, so a rejected action leaves the stream as it was
+    model_.draw_noise(rng_, noise_.data());
+    return step(action, noise_.data());
   }
-  // Step with a given standard-normal draw in place of the stream's.
-  StepResult step(double action, double xi) {
-    StepResult r;
-    r.outcome = model_.step(state_, action, xi);
-    r.observation = observation();
-    return r;
+  const StepResult& step(double action) { return step(&action); }
+  // Step with the given noise_dim() standard-normal draws in place of the stream's.
+  const StepResult& step(const double* action, const double* noise) {
+    result_.outcome = model_.step(state_, action, noise);
+    observe();
+    return result_;
+  }
+  // One action and one draw: the thesis's model.
+  const StepResult& step(double action, double xi) {
+    result_.outcome = model_.step(state_, action, xi);
+    observe();
+    return result_;
   }
 
  private:
+  const Observation& observe() {
+    model_.observe(state_, result_.observation.data());
+    return result_.observation;
+  }
+
   Model model_;
   State state_;
   Rng rng_;
+  std::vector<double> noise_;
+  StepResult result_;
 };
 
 }  // namespace pendulum

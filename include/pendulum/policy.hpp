@@ -1,5 +1,5 @@
-// Controllers that map an observation to an action in [-1, 1] (before clipping).
-// Each is a callable: double operator()(const double* obs, int step).
+// Controllers: callables void(const double* obs, int step, double* action) that write
+// Model::action_dim() actions (before clipping) from an observation.
 #pragma once
 
 #include <cstddef>
@@ -11,30 +11,49 @@
 
 namespace pendulum {
 
-// Proportional-derivative feedback on the lean: tau_nc = -kp*theta - kd*omega.
-struct LinearFeedbackPolicy {
+// The classical controller of posture (Peterka 2002; Maurer & Peterka 2005; spec model.md,
+// "The classical controller"), on the observation y the model gives (delayed, noisy):
+//   tau_nc = -kp * y_theta - kd * y_omega - ki * I,   I = sum over steps so far of y_theta * dt
+// saturated at tau_max by the model's action clip. The integral is this object's state:
+// use a fresh one (or reset()) per run.
+struct ClassicalController {
   double kp;       // N m/rad
   double kd;       // N m s/rad
+  double ki;       // N m/(rad s)
   double tau_max;  // N m, converts torque to action
+  double dt;       // s, the integration step of I
+  double integral = 0.0;  // I, rad s
 
-  double operator()(const double* obs, int /*step*/) const { return (-kp * obs[0] - kd * obs[1]) / tau_max; }
-};
+  ClassicalController(double kp_, double kd_, double ki_, double tau_max_, double dt_)
+      : kp(kp_), kd(kd_), ki(ki_), tau_max(tau_max_), dt(dt_) {}
 
-// A fixed open-loop action sequence: action[step].
-struct ActionSequencePolicy {
-  const double* actions;
-  std::size_t count;
-
-  double operator()(const double* /*obs*/, int step) const {
-    if (static_cast<std::size_t>(step) >= count) throw std::out_of_range("action sequence exhausted");
-    return actions[step];
+  void reset() { integral = 0.0; }
+  void operator()(const double* obs, int /*step*/, double* action) {
+    if (ki == 0.0) {
+      action[0] = (-kp * obs[0] - kd * obs[1]) / tau_max;
+      return;
+    }
+    integral += obs[0] * dt;
+    action[0] = (-kp * obs[0] - kd * obs[1] - ki * integral) / tau_max;
   }
 };
 
-// A trained actor (first output of the MLP).
+// A fixed open-loop action sequence: actions[step * dim .. (step + 1) * dim).
+struct ActionSequencePolicy {
+  const double* actions;
+  std::size_t steps;
+  int dim = 1;
+
+  void operator()(const double* /*obs*/, int step, double* action) const {
+    if (static_cast<std::size_t>(step) >= steps) throw std::out_of_range("action sequence exhausted");
+    for (int j = 0; j < dim; ++j) action[j] = actions[static_cast<std::size_t>(step) * dim + j];
+  }
+};
+
+// A trained actor.
 struct MlpPolicy {
   const Mlp* mlp;
-  double operator()(const double* obs, int /*step*/) const { return mlp->forward_scalar(obs); }
+  void operator()(const double* obs, int /*step*/, double* action) const { mlp->forward(obs, action); }
 };
 
 }  // namespace pendulum

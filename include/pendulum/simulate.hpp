@@ -1,6 +1,7 @@
 // Closed-loop simulation of a whole trajectory, for sway analysis. Row k of a Trajectory
-// describes step k: the pre-step state at t = k*dt, the torques applied over the step and
-// the COP/COM at its start (spec model.md, "Signals for sway analysis").
+// describes step k: the pre-step state at t = k*dt, the policy's action and what the step
+// produced: torques, disturbance, and the COP/COM at its start (spec model.md, "Signals for
+// sway analysis").
 #pragma once
 
 #include <cstdint>
@@ -12,58 +13,66 @@
 
 namespace pendulum {
 
-struct Trajectory {
-  std::vector<double> t;       // s, [n]
-  std::vector<double> theta;   // rad, [n]
-  std::vector<double> omega;   // rad/s, [n]
-  std::vector<double> action;  // unclipped policy output, [n]
-  std::vector<double> tau_nc;  // controller torque, N m, [n]
-  std::vector<double> tau;     // applied torque, N m, [n]
-  std::vector<double> cop;     // m, [n]
-  std::vector<double> com;     // m, [n]
-  std::vector<double> reward;  // [n]
-  bool terminated = false;     // |theta| exceeded theta_max at some step (the last row, if stop_on_fall)
-  State final_state;           // state after the last row
+struct TrajectoryRow {
+  double t;       // s
+  double theta;   // rad, before the step
+  double omega;   // rad/s, before the step
+  double action;  // policy output before clipping, dimensionless
+  StepOutcome outcome;
+};
 
-  std::size_t size() const { return t.size(); }
-  void resize(std::size_t n) {
-    for (auto* v : {&t, &theta, &omega, &action, &tau_nc, &tau, &cop, &com, &reward}) v->resize(n);
-  }
+// Calls f(name, unit, description, value(const TrajectoryRow&)) for every column, in order:
+// the one list the bindings' dict and Python's Trajectory are built from.
+template <class F>
+void for_each_column(F&& f) {
+  f("t", "s", "time at the step's start", [](const TrajectoryRow& r) { return r.t; });
+  f("theta", "rad", "lean before the step", [](const TrajectoryRow& r) { return r.theta; });
+  f("omega", "rad/s", "angular velocity before the step", [](const TrajectoryRow& r) { return r.omega; });
+  f("action", "1", "policy output before clipping", [](const TrajectoryRow& r) { return r.action; });
+  for_each_signal([&](const char* name, auto member, const char* unit, const char* doc) {
+    f(name, unit, doc, [member](const TrajectoryRow& r) { return r.outcome.*member; });
+  });
+  f("reward", "1", "reward of the step", [](const TrajectoryRow& r) { return r.outcome.reward; });
+}
+
+struct Trajectory {
+  std::vector<TrajectoryRow> rows;
+  bool terminated = false;  // |theta| exceeded theta_max at some step (the last row, if stop_on_fall)
+  State final_state;        // state after the last row
+
+  std::size_t size() const { return rows.size(); }
 };
 
 // Runs n_steps from `initial` (ignoring max_steps), or until the body falls when
-// stop_on_fall. xi: n_steps standard-normal draws to use in place of rng's, or null.
+// stop_on_fall. noise: [n_steps * model.noise_dim()] standard-normal draws to use in place
+// of rng's, or null.
 template <class Policy>
 Trajectory simulate(const Model& model, Policy&& policy, int n_steps, State initial, Rng& rng,
-                    const double* xi = nullptr, bool stop_on_fall = true) {
+                    const double* noise = nullptr, bool stop_on_fall = true) {
   if (n_steps < 0) throw std::invalid_argument("n_steps must be >= 0, got " + std::to_string(n_steps));
+  model.check_state(initial);
   Trajectory traj;
-  traj.resize(static_cast<std::size_t>(n_steps));
-  State s = initial;
-  double obs[3];
+  traj.rows.reserve(static_cast<std::size_t>(n_steps));
+  State s = std::move(initial);
+  std::vector<double> obs(static_cast<std::size_t>(model.observation_dim()));
+  std::vector<double> draws(static_cast<std::size_t>(model.noise_dim()));
+  const int noise_dim = model.noise_dim();
   const double dt = model.params().dt;
-  std::size_t rows = 0;
   for (int k = 0; k < n_steps; ++k) {
-    model.observe(s, obs);
-    const double a = policy(static_cast<const double*>(obs), k);
-    traj.t[k] = k * dt;
-    traj.theta[k] = s.theta;
-    traj.omega[k] = s.omega;
-    traj.action[k] = a;
-    const StepOutcome r = model.step(s, a, xi ? xi[k] : rng.normal());
-    traj.tau_nc[k] = r.tau_nc;
-    traj.tau[k] = r.tau;
-    traj.cop[k] = r.cop;
-    traj.com[k] = r.com;
-    traj.reward[k] = r.reward;
-    rows = static_cast<std::size_t>(k) + 1;
-    if (r.terminated) {
+    model.observe(s, obs.data());
+    double action[Model::action_dim()];
+    policy(static_cast<const double*>(obs.data()), k, action);
+    TrajectoryRow row{k * dt, s.theta, s.omega, action[0], {}};
+    const double* xi = noise ? noise + static_cast<std::size_t>(k) * noise_dim : draws.data();
+    if (!noise) model.draw_noise(rng, draws.data());
+    row.outcome = model.step(s, action, xi);
+    traj.rows.push_back(row);
+    if (row.outcome.terminated) {
       traj.terminated = true;
       if (stop_on_fall) break;
     }
   }
-  traj.resize(rows);
-  traj.final_state = s;
+  traj.final_state = std::move(s);
   return traj;
 }
 

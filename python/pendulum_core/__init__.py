@@ -11,14 +11,14 @@ from ._core import (
     State,
     annealed_beta,
 )
-from .params import make_params, params_from_dict, params_to_dict, param_names
-from .simulation import LinearPolicy, Trajectory, pd_reference, simulate
+from .params import load_preset, make_params, param_names, params_from_dict, params_to_dict, preset_names
+from .simulation import ClassicalController, Trajectory, pd_reference, simulate
 from ._core import load_mlp, save_mlp
 
 __all__ = [
     "BatchEnvironment",
+    "ClassicalController",
     "Environment",
-    "LinearPolicy",
     "Mlp",
     "Params",
     "PrioritizedReplayBuffer",
@@ -27,12 +27,14 @@ __all__ = [
     "Trajectory",
     "annealed_beta",
     "load_mlp",
+    "load_preset",
     "make_params",
     "save_mlp",
     "param_names",
     "params_from_dict",
     "params_to_dict",
     "pd_reference",
+    "preset_names",
     "simulate",
 ]
 __version__ = "0.1.0"

@@ -5,11 +5,13 @@
     vec = gymnasium.make_vec("pendulum_core/InvertedPendulumSway-v0", num_envs=64,
                              vectorization_mode="vector_entry_point")
 
-Every model parameter is a keyword argument. Observations are float64 [theta (rad),
-omega (rad/s)] (+ tau(t-1), N m, with observe_torque); the action is [a] in [-1, 1],
-tau_nc = tau_max * a. The environment truncates itself after max_steps, so no TimeLimit
-wrapper is added. info carries the step's controller and applied torque (N m) and the
-COP and COM at its start (m)."""
+Every model parameter is a keyword argument, and preset="NAME" starts from a preset
+(configs/presets). Observations are float64: what the controller sees, [theta (rad),
+omega (rad/s)] after the sensory delay and noise (+ tau(t-1), N m, with observe_torque; + the
+last d actions with observe_efference); the action is [a] in [-1, 1], tau_nc = tau_max * a.
+The environment truncates itself after max_steps, so no TimeLimit wrapper is added. info
+carries the step's signals (_core.signal_fields(): controller and applied torque and slow
+disturbance, N m; COP and COM at its start, m)."""
 
 from __future__ import annotations
 
@@ -27,15 +29,19 @@ from .params import params_from_dict
 
 ENV_ID = "pendulum_core/InvertedPendulumSway-v0"
 THESIS_ID = "Inverted_Pendulum-v0"
-THESIS_SETTINGS = dict(filter_factor=0.83, noise_amplitude=float(np.sqrt(40.0)), max_steps=1000,
-                       w_theta=1.0, w_omega=0.1, w_tau=0.0)
+SIGNALS = tuple(name for name, _, _ in _core.signal_fields())  # the keys of a step's info
 
 
 def _spaces(p: _core.Params) -> tuple[spaces.Box, spaces.Box]:
     # theta stays within theta_max (<= pi/2) until the step that ends the episode; one step
     # cannot carry it past pi. omega and tau have no hard bound: the spec's 0.5 rad/s is
     # the thesis's nominal observation bound, not a limit of the dynamics.
-    high = np.array([np.pi, np.inf, np.inf][: p.observation_dim])
+    # With sensory noise the seen lean can exceed pi by the noise; with an efference copy the
+    # extra entries are clipped actions in [-1, 1].
+    high = np.full(p.observation_dim, np.inf)
+    high[0] = np.pi if p.sensory_noise_theta == 0 else np.inf
+    if p.observe_efference:
+        high[p.observation_dim - p.delay_steps:] = 1.0
     obs = spaces.Box(-high, high, dtype=np.float64)
     act = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
     return obs, act
@@ -65,7 +71,7 @@ class InvertedPendulumSwayEnv(gymnasium.Env):
         self.render_mode = render_mode
         self._env = _core.Environment(self.params, seed=0)
         self._seeded = False
-        self._last: dict[str, float] = {"tau_nc": 0.0, "tau": 0.0, "cop": 0.0, "com": 0.0}
+        self._last: dict[str, float] = dict.fromkeys(SIGNALS, 0.0)
         self._window = None
 
     @property
@@ -86,12 +92,12 @@ class InvertedPendulumSwayEnv(gymnasium.Env):
             unknown = set(options) - {"theta0", "omega0"}
             if unknown:
                 raise ValueError(f"unknown reset option(s) {sorted(unknown)}; known: theta0 (rad), omega0 (rad/s)")
-            state = self._env.state
-            state.theta = float(options.get("theta0", state.theta))
-            state.omega = float(options.get("omega0", state.omega))
+            drawn = self._env.state
+            state = self._env.state_at(float(options.get("theta0", drawn.theta)), float(options.get("omega0", drawn.omega)))
+            state.disturbance, state.eta_theta, state.eta_omega = drawn.disturbance, drawn.eta_theta, drawn.eta_omega
             self._env.state = state
             obs = self._env.observation()
-        self._last = {"tau_nc": 0.0, "tau": 0.0, "cop": 0.0, "com": float(self.params.length * np.sin(obs[0]))}
+        self._last = {**dict.fromkeys(SIGNALS, 0.0), "com": float(self.params.length * np.sin(self._env.state.theta))}
         if self.render_mode == "human":
             self._render_human()
         return obs, {}
@@ -191,7 +197,7 @@ class InvertedPendulumSwayVectorEnv(VectorEnv):
         obs, reward, terminated, truncated, raw = self._batch.step(a[:, 0])
         mask = np.ones(self.num_envs, dtype=bool)
         info: dict[str, Any] = {}
-        for key in ("tau_nc", "tau", "cop", "com"):
+        for key in SIGNALS:
             info[key], info["_" + key] = raw[key], mask
         done = terminated | truncated
         if done.any():
@@ -223,5 +229,5 @@ def register() -> None:
             id=THESIS_ID,
             entry_point="pendulum_core.gym_env:InvertedPendulumSwayEnv",
             vector_entry_point="pendulum_core.gym_env:InvertedPendulumSwayVectorEnv",
-            kwargs=dict(THESIS_SETTINGS),
+            kwargs=dict(preset="thesis"),
         )

@@ -77,7 +77,7 @@ class PolicyEvaluation:
 
 
 def evaluate_policy(params: _core.Params, policy, *, seeds=range(5), duration: float = 60.0) -> PolicyEvaluation:
-    """Simulate `policy` (Mlp or LinearPolicy) and the PD reference for each seed."""
+    """Simulate `policy` (Mlp or ClassicalController) and the PD reference for each seed."""
     seeds = np.asarray(list(seeds))
     trajs = [simulate(params, policy=policy, duration=duration, seed=int(s)) for s in seeds]
     pds = [simulate(params, policy=pd_reference(params), duration=duration, seed=int(s)) for s in seeds]

@@ -1,11 +1,12 @@
 """Closed-loop trajectories run in C++ (pendulum_core._core.simulate_*), returned as arrays.
 
-Row k of a Trajectory is step k: the pre-step state at t = k*dt, the torques applied over
-the step, and COP/COM at its start (shared/spec/model.md, "Signals for sway analysis")."""
+Row k of a Trajectory is step k: the pre-step state at t = k*dt, the policy's action, the
+torques and disturbance applied over the step, and COP/COM at its start (shared/spec/model.md,
+"Signals for sway analysis"). The columns are the core's list (_core.column_fields())."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import dataclasses
 
 import numpy as np
 
@@ -13,52 +14,58 @@ from . import _core
 from .params import params_from_dict
 
 
-@dataclass(frozen=True)
-class LinearPolicy:
-    """PD feedback on the lean: tau_nc = -kp*theta - kd*omega."""
+@dataclasses.dataclass(frozen=True)
+class ClassicalController:
+    """The classical controller of posture (Peterka 2002), on the model's delayed, noisy
+    observation y: tau_nc = -kp*y_theta - kd*y_omega - ki*integral(y_theta) dt."""
 
     kp: float  # N m/rad
     kd: float  # N m s/rad
+    ki: float = 0.0  # N m/(rad s)
+
+    @classmethod
+    def relative(cls, params: _core.Params, kp: float, kd: float, ki: float = 0.0) -> "ClassicalController":
+        """Gains given in units of m*g*l: kp (1), kd (s), ki (1/s)."""
+        mgl = params.mass * params.gravity * params.length
+        return cls(kp * mgl, kd * mgl, ki * mgl)
 
 
-def pd_reference(params: _core.Params | None = None) -> LinearPolicy:
-    """The hand-tuned PD reference: kp = 1.3*m*g*l, kd = 0.3*m*g*l (s)."""
-    p = params or _core.Params()
-    mgl = p.mass * p.gravity * p.length
-    return LinearPolicy(kp=1.3 * mgl, kd=0.3 * mgl)
+PD_REFERENCE_GAINS = (1.3, 0.3)  # kp/(m g l), kd/(m g l) in s: the hand-tuned reference of the thesis model
 
 
-@dataclass(frozen=True)
-class Trajectory:
-    """One simulated run; every array has shape (n,)."""
+def pd_reference(params: _core.Params | None = None) -> ClassicalController:
+    """The hand-tuned PD reference: kp = 1.3*m*g*l, kd = 0.3*m*g*l (s), no integral."""
+    return ClassicalController.relative(params or _core.Params(), *PD_REFERENCE_GAINS)
 
-    t: np.ndarray  # s
-    theta: np.ndarray  # rad
-    omega: np.ndarray  # rad/s
-    action: np.ndarray  # policy output before clipping, dimensionless
-    tau_nc: np.ndarray  # controller torque, N m
-    tau: np.ndarray  # applied (noisy, filtered) torque, N m
-    cop: np.ndarray  # centre of pressure, m
-    com: np.ndarray  # centre of mass, m
-    reward: np.ndarray  # per-step reward
-    terminated: bool  # the body fell during the run
-    dt: float  # s
 
-    @property
-    def fs(self) -> float:
-        """Sampling rate, Hz."""
-        return 1.0 / self.dt
+COLUMNS: tuple[tuple[str, str, str], ...] = tuple(_core.column_fields())  # (name, unit, description)
 
-    @property
-    def duration(self) -> float:
-        """Simulated time, s."""
-        return len(self.t) * self.dt
+
+def _fs(self) -> float:
+    """Sampling rate, Hz."""
+    return 1.0 / self.dt
+
+
+def _duration(self) -> float:
+    """Simulated time, s."""
+    return len(self.t) * self.dt
+
+
+Trajectory = dataclasses.make_dataclass(
+    "Trajectory",
+    [(name, np.ndarray) for name, _, _ in COLUMNS] + [("terminated", bool), ("dt", float)],
+    frozen=True,
+    namespace={"fs": property(_fs), "duration": property(_duration), "__module__": __name__},
+)
+Trajectory.__doc__ = "One simulated run; every array has shape (n,).\n\n" + "\n".join(
+    f"{name}: {description}, {unit}" for name, unit, description in COLUMNS) + \
+    "\nterminated: the body fell during the run\ndt: step, s"
 
 
 def simulate(
     params: _core.Params | dict | None = None,
     *,
-    policy: LinearPolicy | _core.Mlp | None = None,
+    policy: ClassicalController | _core.Mlp | None = None,
     actions: np.ndarray | None = None,
     duration: float | None = None,
     n_steps: int | None = None,
@@ -70,12 +77,13 @@ def simulate(
 ) -> Trajectory:
     """Simulate a closed-loop (policy) or open-loop (actions) run in C++.
 
-    params: Params or a dict of overrides of the defaults.
-    policy: LinearPolicy (PD) or Mlp (trained actor); default the PD reference.
+    params: Params or a dict of overrides of the defaults (may name a "preset").
+    policy: ClassicalController or Mlp (trained actor); default the PD reference.
     actions: open-loop action sequence, shape (n,), instead of a policy.
     duration (s) or n_steps: run length for a policy (default 60 s).
     seed: draws the initial state from the reset distribution, then the noise.
-    xi: shape (n,) standard-normal draws replacing the generator's noise.
+    xi: standard-normal draws replacing the generator's, shape (n, params.noise_dim) or (n,)
+        when the model draws one per step (the thesis's model).
     theta0, omega0: override the drawn initial state (rad, rad/s)."""
     if params is None:
         p = _core.Params()
@@ -98,10 +106,10 @@ def simulate(
                 raise ValueError(f"duration must be a finite number of seconds >= 0, got {duration!r}")
             n_steps = int(round(duration / p.dt))
         policy = pd_reference(p) if policy is None else policy
-        if isinstance(policy, LinearPolicy):
-            raw = _core.simulate_linear(p, policy.kp, policy.kd, n_steps, **common)
+        if isinstance(policy, ClassicalController):
+            raw = _core.simulate_classical(p, policy.kp, policy.kd, policy.ki, n_steps, **common)
         elif isinstance(policy, _core.Mlp):
             raw = _core.simulate_mlp(p, policy, n_steps, **common)
         else:
-            raise TypeError(f"policy must be a LinearPolicy or an Mlp, got {type(policy).__name__}")
+            raise TypeError(f"policy must be a ClassicalController or an Mlp, got {type(policy).__name__}")
     return Trajectory(dt=p.dt, **raw)

@@ -16,7 +16,7 @@ TEST_CASE("batched environment i follows Environment(seed + i) exactly", "[batch
   BatchStepOutput out;
   out.observation = obs.data();
   out.reward = reward.data();
-  out.cop = cop.data();
+  out.signals[signal_index("cop")] = cop.data();
   for (int t = 0; t < 500; ++t) {
     for (int i = 0; i < n; ++i) actions[i] = 0.1 * (i - 2) - 3.0 * singles[i].observation()[0];
     batch.step(actions.data(), out);

@@ -56,13 +56,14 @@ TEST_CASE("validation names the offending field", "[params]") {
 TEST_CASE("for_each_field lists every field once", "[params]") {
   int count = 0;
   bool saw_mass = false, saw_observe = false;
-  for_each_field([&](const char* name, auto, const char* doc) {
+  for_each_field([&](const char* name, auto, const char* doc, const Range& range) {
+    CHECK(range.lo <= range.hi);
     ++count;
     CHECK(std::string(doc).size() > 3);
     saw_mass |= std::string(name) == "mass";
     saw_observe |= std::string(name) == "observe_torque";
   });
-  CHECK(count == 18);
+  CHECK(count == 25);
   CHECK(saw_mass);
   CHECK(saw_observe);
 }

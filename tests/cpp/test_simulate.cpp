@@ -7,26 +7,46 @@
 
 using namespace pendulum;
 
-TEST_CASE("simulate reproduces stepping an Environment", "[simulate]") {
+namespace {
+Params delayed_model() {
   Params p;
+  p.sensory_delay = 0.15;
+  p.sensory_noise_theta = 2e-4;
+  p.sensory_noise_omega = 1e-3;
+  p.slow_disturbance = 0.3;
+  p.muscle_time_constant = 0.1;
+  p.noise_amplitude = 2.0;
+  p.observe_efference = true;
+  return p;
+}
+}  // namespace
+
+TEST_CASE("simulate reproduces stepping an Environment", "[simulate]") {
+  const Params p = GENERATE(Params{}, delayed_model());
   const double mgl = p.mass * p.gravity * p.length;
-  const LinearFeedbackPolicy pd{1.3 * mgl, 0.3 * mgl, p.tau_max};
+  const double ki = p.sensory_delay > 0 ? 0.05 * mgl : 0.0;
   const Model model(p);
   Rng rng(21);
   const State initial = model.initial_state(rng);
+  ClassicalController pd(1.3 * mgl, 0.4 * mgl, ki, p.tau_max, p.dt);
   const Trajectory tr = simulate(model, pd, 3000, initial, rng);
   REQUIRE(tr.size() == 3000);
   CHECK_FALSE(tr.terminated);
   Environment env(p, 21);  // same seed: same initial draw, then the same noise
+  ClassicalController again(1.3 * mgl, 0.4 * mgl, ki, p.tau_max, p.dt);
   for (std::size_t k = 0; k < tr.size(); ++k) {
-    const auto o = env.observation();
-    REQUIRE(tr.theta[k] == o[0]);
-    REQUIRE(tr.omega[k] == o[1]);
-    const StepResult r = env.step(pd(o.data(), static_cast<int>(k)));
-    REQUIRE(tr.tau[k] == r.outcome.tau);
-    REQUIRE(tr.cop[k] == r.outcome.cop);
-    REQUIRE(tr.com[k] == r.outcome.com);
-    REQUIRE(tr.t[k] == Approx(k * p.dt));
+    const TrajectoryRow& row = tr.rows[k];
+    REQUIRE(row.theta == env.state().theta);
+    REQUIRE(row.omega == env.state().omega);
+    double a;
+    again(env.observation().data(), static_cast<int>(k), &a);
+    REQUIRE(row.action == a);
+    const StepResult& r = env.step(a);
+    REQUIRE(row.outcome.tau == r.outcome.tau);
+    REQUIRE(row.outcome.disturbance == r.outcome.disturbance);
+    REQUIRE(row.outcome.cop == r.outcome.cop);
+    REQUIRE(row.outcome.com == r.outcome.com);
+    REQUIRE(row.t == Approx(k * p.dt));
   }
 }
 
@@ -35,17 +55,27 @@ TEST_CASE("simulate with given noise, and stopping on a fall", "[simulate]") {
   const Model model(p);
   std::vector<double> xi(500, 0.0), actions(500, 0.0);
   Rng rng(0);
-  State s;
-  s.theta = 0.1;
+  const State s = model.state_at(0.1, 0.0);
   const Trajectory tr = simulate(model, ActionSequencePolicy{actions.data(), actions.size()}, 500, s, rng, xi.data());
   // No torque, no noise: it falls forward and stops at the first step past theta_max.
   CHECK(tr.terminated);
   CHECK(tr.size() < 500);
   CHECK(tr.final_state.theta > p.theta_max);
-  CHECK(tr.theta.back() <= p.theta_max);
-  for (double tau : tr.tau) CHECK(tau == 0.0);
+  CHECK(tr.rows.back().theta <= p.theta_max);
+  for (const auto& row : tr.rows) CHECK(row.outcome.tau == 0.0);
   const Trajectory all = simulate(model, ActionSequencePolicy{actions.data(), actions.size()}, 500, s, rng,
                                   xi.data(), /*stop_on_fall=*/false);
   CHECK(all.size() == 500);
   CHECK(all.terminated);
+}
+
+TEST_CASE("trajectory columns: one list, signals in the middle", "[simulate]") {
+  std::vector<std::string> names;
+  for_each_column([&](const char* name, const char* unit, const char* doc, auto) {
+    CHECK(std::string(unit).size() > 0);
+    CHECK(std::string(doc).size() > 3);
+    names.emplace_back(name);
+  });
+  CHECK(names == std::vector<std::string>{"t", "theta", "omega", "action", "tau_nc", "tau", "disturbance", "cop",
+                                          "com", "reward"});
 }

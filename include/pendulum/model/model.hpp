@@ -1,84 +1,155 @@
 // One stance model: validated parameters with their derived constants, and the step
 // that advances a State (spec model.md, all sections). Environment, BatchEnvironment and
 // simulate() share this step, so all three compute the same numbers.
+//
+// Sizes: an action is action_dim() values, an observation observation_dim(), and a step
+// takes noise_dim() standard-normal draws, in the spec's order: xi (motor noise), then
+// zeta (slow disturbance, when c_slow > 0), then eta_1, eta_2 (sensory noise on the next
+// observation, each when its amplitude is > 0). A reset draws theta_0, omega_0 (uniform),
+// then z(-1), eta_1, eta_2 where they are on. A term whose amplitude is zero draws nothing,
+// so the thesis's model keeps its random stream.
 #pragma once
 
 #include <cmath>
 #include <stdexcept>
+#include <string>
 
+#include "pendulum/model/disturbance.hpp"
 #include "pendulum/model/dynamics.hpp"
 #include "pendulum/model/params.hpp"
-#include "pendulum/rng.hpp"
+#include "pendulum/model/sensor.hpp"
 #include "pendulum/model/signals.hpp"
 #include "pendulum/model/state.hpp"
 #include "pendulum/model/torque.hpp"
+#include "pendulum/rng.hpp"
 
 namespace pendulum {
 
 // What one step produced, besides the new state.
 struct StepOutcome {
-  double reward;    // r(s_t, a_t), computed on the pre-step state
-  double tau_nc;    // controller torque over the step, N m
-  double tau;       // applied (noisy, filtered) torque over the step, N m
-  double cop;       // centre of pressure at the step's start, m
-  double com;       // centre of mass at the step's start, m
-  bool terminated;  // |theta| > theta_max after the step
-  bool truncated;   // step count reached max_steps
+  double reward;       // r(s_t, a_t), computed on the pre-step state
+  double tau_nc;       // controller torque over the step, N m
+  double tau;          // applied (noisy, filtered) torque over the step, N m
+  double disturbance;  // slow disturbance z(t) inside tau_noisy, N m
+  double cop;          // centre of pressure at the step's start, m
+  double com;          // centre of mass at the step's start, m
+  bool terminated;     // |theta| > theta_max after the step
+  bool truncated;      // step count reached max_steps
 };
+
+// Calls f(name, member pointer, unit, description) for every per-step signal: the one
+// list that batch outputs, trajectories, the bindings' info dicts and Gymnasium derive from.
+template <class F>
+void for_each_signal(F&& f) {
+  f("tau_nc", &StepOutcome::tau_nc, "N m", "controller torque over the step");
+  f("tau", &StepOutcome::tau, "N m", "applied (noisy, filtered) torque over the step");
+  f("disturbance", &StepOutcome::disturbance, "N m", "slow disturbance torque z(t) in the noisy torque");
+  f("cop", &StepOutcome::cop, "m", "centre of pressure at the step's start");
+  f("com", &StepOutcome::com, "m", "centre of mass at the step's start");
+}
+inline constexpr int kSignalCount = 5;
+
+// Position of a signal in for_each_signal's order; throws for an unknown name.
+inline int signal_index(const std::string& name) {
+  int i = 0, found = -1;
+  for_each_signal([&](const char* n, auto, const char*, const char*) {
+    if (name == n) found = i;
+    ++i;
+  });
+  if (found < 0) throw std::invalid_argument("unknown step signal '" + name + "'");
+  return found;
+}
 
 class Model {
  public:
   explicit Model(const Params& p = {})
-      : params_((validate(p), p)), dynamics_(p), torque_(p), signals_(p) {}
+      : params_((validate(p), p)), dynamics_(p), torque_(p), slow_(p), sensor_(p), signals_(p) {}
 
   const Params& params() const { return params_; }
-  const Dynamics& dynamics() const { return dynamics_; }
-  const TorqueChannel& torque() const { return torque_; }
-  const SwaySignals& signals() const { return signals_; }
-  int observation_dim() const { return params_.observation_dim(); }
+  const SensoryChannel& sensor() const { return sensor_; }
+  static constexpr int action_dim() { return 1; }
+  int observation_dim() const { return sensor_.observation_dim(); }
+  int noise_dim() const { return 1 + (slow_.on() ? 1 : 0) + sensor_.noise_draws(); }
 
-  // Reset distribution: theta_0 ~ U(+-theta0_max), omega_0 ~ U(+-omega0_max), tau(-1) = 0.
-  State initial_state(Rng& rng) const {
+  // A state at rest in (theta, omega) with empty filter, disturbance and noise: the delay
+  // lines sized and filled as after a reset there.
+  State state_at(double theta, double omega) const {
     State s;
-    s.theta = rng.uniform(-params_.theta0_max, params_.theta0_max);
-    s.omega = rng.uniform(-params_.omega0_max, params_.omega0_max);
+    s.theta = theta;
+    s.omega = omega;
+    sensor_.prime(s);
     return s;
   }
 
-  // Writes observation_dim() values: theta (rad), omega (rad/s) [, tau(t-1) (N m)].
-  void observe(const State& s, double* out) const {
-    out[0] = s.theta;
-    out[1] = s.omega;
-    if (params_.observe_torque) out[2] = s.tau;
+  // Reset distribution: theta_0 ~ U(+-theta0_max), omega_0 ~ U(+-omega0_max), tau(-1) = 0,
+  // z(-1) ~ N(0, c_slow^2), and the sensory noise of the first observation.
+  State initial_state(Rng& rng) const {
+    const double theta = rng.uniform(-params_.theta0_max, params_.theta0_max);
+    const double omega = rng.uniform(-params_.omega0_max, params_.omega0_max);
+    State s = state_at(theta, omega);
+    if (slow_.on()) s.disturbance = slow_.stationary(rng.normal());
+    double eta[2];
+    for (int i = 0; i < sensor_.noise_draws(); ++i) eta[i] = rng.normal();
+    sensor_.draw(s, eta);
+    return s;
+  }
+
+  // Writes observation_dim() values (see SensoryChannel).
+  void observe(const State& s, double* out) const { sensor_.observe(s, out); }
+
+  // Writes noise_dim() standard-normal draws for one step, in the spec's order.
+  void draw_noise(Rng& rng, double* noise) const {
+    for (int i = 0, n = noise_dim(); i < n; ++i) noise[i] = rng.normal();
   }
 
   static void check_action(double action) {
     if (!std::isfinite(action)) throw std::invalid_argument("action must be finite, got " + std::to_string(action));
   }
+  // States made elsewhere (bindings, checkpoints) must carry delay lines of this model's size.
+  void check_state(const State& s) const { sensor_.check(s); }
 
-  // Advance s by one step under action a with the standard-normal draw xi.
-  StepOutcome step(State& s, double action, double xi) const {
-    check_action(action);
-    const double a = TorqueChannel::clip_action(action);
+  // Advance s by one step under action[0 .. action_dim()) with noise[0 .. noise_dim()).
+  StepOutcome step(State& s, const double* action, const double* noise) const {
+    check_action(action[0]);
+    const double a = TorqueChannel::clip_action(action[0]);
     StepOutcome out;
     out.reward = -(params_.w_theta * s.theta * s.theta + params_.w_omega * s.omega * s.omega +
                    params_.w_tau * a * a);
     out.tau_nc = torque_.controller_torque(a);
-    out.tau = torque_.applied_torque(out.tau_nc, xi, s.tau);
+    int k = 1;
+    if (slow_.on()) {
+      s.disturbance = slow_.next(s.disturbance, noise[k++]);
+      out.disturbance = s.disturbance;
+      out.tau = torque_.applied_torque(out.tau_nc, noise[0], s.disturbance, s.tau);
+    } else {
+      out.disturbance = 0.0;
+      out.tau = torque_.applied_torque(out.tau_nc, noise[0], s.tau);
+    }
     out.cop = signals_.cop(s.theta, s.omega, out.tau);
     out.com = signals_.com(s.theta);
+    sensor_.record(s, a);
     dynamics_.rk4_step(s.theta, s.omega, out.tau, params_.dt);
+    sensor_.draw(s, noise + k);
     s.tau = out.tau;
     s.step += 1;
     out.terminated = std::abs(s.theta) > params_.theta_max;
     out.truncated = s.step >= params_.max_steps;
     return out;
   }
+  // One action and one draw: the thesis's model (noise_dim() == 1).
+  StepOutcome step(State& s, double action, double xi) const {
+    if (noise_dim() != 1) {
+      throw std::invalid_argument("this model takes " + std::to_string(noise_dim()) + " draws per step, not one");
+    }
+    return step(s, &action, &xi);
+  }
 
  private:
   Params params_;
   Dynamics dynamics_;
   TorqueChannel torque_;
+  SlowDisturbance slow_;
+  SensoryChannel sensor_;
   SwaySignals signals_;
 };
 

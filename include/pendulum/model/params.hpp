@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 #include <string>
 
@@ -22,6 +23,13 @@ struct Params {
   double tau_max = 300.0;                    // torque at action +-1, N m
   double noise_amplitude = 6.324555320336759;  // motor noise SD c, N m (sqrt(40))
   double filter_factor = 0.83;               // first-order filter lambda, dimensionless in (0, 1]
+  double muscle_time_constant = 0.0;         // T_m, s; > 0 replaces filter_factor by 1 - exp(-dt/T_m)
+  // Sensory feedback and slow disturbance, spec "Sensory feedback and slow disturbance".
+  double slow_disturbance = 0.0;     // SD c_slow of the slow disturbance torque z, N m (0 = off)
+  double slow_time_constant = 10.0;  // correlation time T_slow of z, s
+  double sensory_delay = 0.0;        // the controller sees the state of round(sensory_delay/dt) steps ago, s
+  double sensory_noise_theta = 0.0;  // SD s_theta of white noise on the seen lean, rad
+  double sensory_noise_omega = 0.0;  // SD s_omega of white noise on the seen angular velocity, rad/s
   // Integration and episode, spec "Integration" and "Observation, reward, episode".
   double dt = 0.01;                 // RK4 step, s
   double theta_max = kPi / 8.0;     // termination when |theta| exceeds this, rad
@@ -32,73 +40,126 @@ struct Params {
   double theta0_max = 5.0 * kPi / 180.0;  // reset draws theta_0 ~ U(-theta0_max, theta0_max), rad
   double omega0_max = 0.0625;       // reset draws omega_0 ~ U(-omega0_max, omega0_max), rad/s
   bool observe_torque = false;      // append the previous applied torque tau(t-1), N m, to the observation
+  bool observe_efference = false;   // append the last d actions a(t-d) .. a(t-1) (efference copy)
 
   // Moment of inertia actually used, kg m^2.
   double effective_inertia() const { return inertia > 0.0 ? inertia : mass * length * length; }
-  // Observation length: [theta, omega] or [theta, omega, tau(t-1)].
-  int observation_dim() const { return observe_torque ? 3 : 2; }
+  // The filter factor actually used: lambda = 1 - exp(-dt/T_m) when T_m is given.
+  double effective_filter_factor() const {
+    return muscle_time_constant > 0.0 ? 1.0 - std::exp(-dt / muscle_time_constant) : filter_factor;
+  }
+  // Sensory delay d, steps.
+  int delay_steps() const { return static_cast<int>(std::lround(sensory_delay / dt)); }
+  // Observation length: [theta, omega] [, tau(t-1)] [, a(t-d) .. a(t-1)].
+  int observation_dim() const { return 2 + (observe_torque ? 1 : 0) + (observe_efference ? delay_steps() : 0); }
 };
 
-// Calls f(name, member pointer, description) for every field, in declaration order. The
-// one list of names that JSON configs, the Python bindings and Gymnasium keywords share.
+// A field's valid values: a closed or open interval, as validate() enforces it.
+struct Range {
+  double lo, hi;
+  bool lo_open = false, hi_open = false;
+
+  bool contains(double x) const {
+    return std::isfinite(x) && (lo_open ? x > lo : x >= lo) && (hi_open ? x < hi : x <= hi);
+  }
+  std::string text() const {
+    auto num = [](double v) {
+      if (std::isinf(v)) return std::string(v > 0 ? "inf" : "-inf");
+      char buf[32];
+      std::snprintf(buf, sizeof buf, "%.10g", v);
+      return std::string(buf);
+    };
+    return (lo_open ? "(" : "[") + num(lo) + ", " + num(hi) + (hi_open ? ")" : "]");
+  }
+};
+
+namespace range {
+inline constexpr double inf = INFINITY;
+inline constexpr Range positive{0.0, inf, true, true};
+inline constexpr Range nonnegative{0.0, inf, false, true};
+inline constexpr Range flag{0.0, 1.0};
+}  // namespace range
+
+// Calls f(name, member pointer, description with unit, valid range) for every field, in
+// declaration order. The one list that JSON configs, validation, the Python bindings and
+// Gymnasium keywords share.
 template <class F>
 void for_each_field(F&& f) {
-  f("mass", &Params::mass, "body mass above the ankle, kg");
-  f("length", &Params::length, "ankle to centre of mass, m");
-  f("gravity", &Params::gravity, "gravitational acceleration, m/s^2");
-  f("inertia", &Params::inertia, "moment of inertia about the ankle, kg m^2; 0 = point mass m*l^2");
-  f("damping", &Params::damping, "passive ankle damping b, N m s/rad");
-  f("stiffness", &Params::stiffness, "passive ankle stiffness k, N m/rad");
-  f("tau_max", &Params::tau_max, "controller torque at action +-1, N m");
-  f("noise_amplitude", &Params::noise_amplitude, "motor noise standard deviation c, N m");
-  f("filter_factor", &Params::filter_factor, "first-order torque filter factor lambda, in (0, 1]");
-  f("dt", &Params::dt, "RK4 integration step, s");
-  f("theta_max", &Params::theta_max, "termination lean |theta|, rad");
-  f("max_steps", &Params::max_steps, "truncation after this many steps");
-  f("w_theta", &Params::w_theta, "reward weight on theta^2, 1/rad^2");
-  f("w_omega", &Params::w_omega, "reward weight on omega^2, s^2/rad^2");
-  f("w_tau", &Params::w_tau, "reward weight on (tau_nc/tau_max)^2");
-  f("theta0_max", &Params::theta0_max, "reset draws theta_0 ~ U(-theta0_max, theta0_max), rad");
-  f("omega0_max", &Params::omega0_max, "reset draws omega_0 ~ U(-omega0_max, omega0_max), rad/s");
-  f("observe_torque", &Params::observe_torque, "append the previous applied torque tau(t-1), N m, to the observation");
+  using namespace range;
+  f("mass", &Params::mass, "body mass above the ankle, kg", positive);
+  f("length", &Params::length, "ankle to centre of mass, m", positive);
+  f("gravity", &Params::gravity, "gravitational acceleration, m/s^2", positive);
+  f("inertia", &Params::inertia, "moment of inertia about the ankle, kg m^2; 0 = point mass m*l^2", nonnegative);
+  f("damping", &Params::damping, "passive ankle damping b, N m s/rad", nonnegative);
+  f("stiffness", &Params::stiffness, "passive ankle stiffness k, N m/rad", nonnegative);
+  f("tau_max", &Params::tau_max, "controller torque at action +-1, N m", positive);
+  f("noise_amplitude", &Params::noise_amplitude, "motor noise standard deviation c, N m", nonnegative);
+  f("filter_factor", &Params::filter_factor, "first-order torque filter factor lambda, dimensionless",
+    Range{0.0, 1.0, true, false});
+  f("muscle_time_constant", &Params::muscle_time_constant,
+    "muscle activation time constant T_m, s; > 0 sets lambda = 1 - exp(-dt/T_m), 0 = use filter_factor",
+    Range{0.0, 10.0});
+  f("slow_disturbance", &Params::slow_disturbance, "standard deviation c_slow of the slow disturbance torque, N m",
+    nonnegative);
+  f("slow_time_constant", &Params::slow_time_constant, "correlation time T_slow of the slow disturbance, s",
+    Range{0.0, 1e6, true, false});
+  f("sensory_delay", &Params::sensory_delay, "sensory delay; the controller sees the state of d = round(delay/dt) "
+    "steps ago, s", Range{0.0, 2.0});
+  f("sensory_noise_theta", &Params::sensory_noise_theta, "standard deviation of the noise on the seen lean, rad",
+    nonnegative);
+  f("sensory_noise_omega", &Params::sensory_noise_omega,
+    "standard deviation of the noise on the seen angular velocity, rad/s", nonnegative);
+  f("dt", &Params::dt, "RK4 integration step, s", Range{0.0, 1.0, true, false});
+  f("theta_max", &Params::theta_max, "termination lean |theta|, rad", Range{0.0, kPi / 2, true, false});
+  f("max_steps", &Params::max_steps, "truncation after this many steps, steps", Range{1.0, 2147483647.0});
+  f("w_theta", &Params::w_theta, "reward weight on theta^2, 1/rad^2", nonnegative);
+  f("w_omega", &Params::w_omega, "reward weight on omega^2, s^2/rad^2", nonnegative);
+  f("w_tau", &Params::w_tau, "reward weight on (tau_nc/tau_max)^2, dimensionless", nonnegative);
+  f("theta0_max", &Params::theta0_max, "reset draws theta_0 ~ U(-theta0_max, theta0_max), rad", nonnegative);
+  f("omega0_max", &Params::omega0_max, "reset draws omega_0 ~ U(-omega0_max, omega0_max), rad/s", nonnegative);
+  f("observe_torque", &Params::observe_torque,
+    "append the previous applied torque tau(t-1), N m, to the observation", flag);
+  f("observe_efference", &Params::observe_efference,
+    "append the last d actions a(t-d) .. a(t-1), dimensionless, to the observation (efference copy)", flag);
 }
 
+// An invalid parameter value; field() names it.
+class ParamError : public std::invalid_argument {
+ public:
+  ParamError(const std::string& field, const std::string& message)
+      : std::invalid_argument(message), field_(field) {}
+  const std::string& field() const { return field_; }
+
+ private:
+  std::string field_;
+};
+
 namespace detail {
-inline void require(bool ok, const char* field, double value, const char* rule) {
-  if (!ok) {
-    throw std::invalid_argument(std::string("invalid parameter '") + field + "' = " +
-                                std::to_string(value) + ": must be " + rule);
-  }
+inline std::string value_text(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.10g", v);
+  return buf;
+}
+[[noreturn]] inline void reject(const char* field, double value, const std::string& rule) {
+  throw ParamError(field, std::string("invalid parameter '") + field + "' = " + value_text(value) + ": must be " + rule);
 }
 }  // namespace detail
 
-// Throws std::invalid_argument naming the first offending field.
+// The largest sensory delay, steps: the delay line is held in the state.
+inline constexpr int kMaxDelaySteps = 1000;
+
+// Throws ParamError naming the first offending field: the table's ranges, then the rules
+// that relate two fields.
 inline void validate(const Params& p) {
-  using detail::require;
-  auto finite = [](double x) { return std::isfinite(x); };
-  require(finite(p.mass) && p.mass > 0, "mass", p.mass, "a finite number > 0 (kg)");
-  require(finite(p.length) && p.length > 0, "length", p.length, "a finite number > 0 (m)");
-  require(finite(p.gravity) && p.gravity > 0, "gravity", p.gravity, "a finite number > 0 (m/s^2)");
-  require(finite(p.inertia) && p.inertia >= 0, "inertia", p.inertia,
-          "a finite number >= 0 (kg m^2; 0 means m*l^2)");
-  require(finite(p.damping) && p.damping >= 0, "damping", p.damping, "a finite number >= 0 (N m s/rad)");
-  require(finite(p.stiffness) && p.stiffness >= 0, "stiffness", p.stiffness,
-          "a finite number >= 0 (N m/rad)");
-  require(finite(p.tau_max) && p.tau_max > 0, "tau_max", p.tau_max, "a finite number > 0 (N m)");
-  require(finite(p.noise_amplitude) && p.noise_amplitude >= 0, "noise_amplitude", p.noise_amplitude,
-          "a finite number >= 0 (N m)");
-  require(finite(p.filter_factor) && p.filter_factor > 0 && p.filter_factor <= 1, "filter_factor",
-          p.filter_factor, "in (0, 1]");
-  require(finite(p.dt) && p.dt > 0, "dt", p.dt, "a finite number > 0 (s)");
-  require(finite(p.theta_max) && p.theta_max > 0 && p.theta_max <= kPi / 2, "theta_max", p.theta_max,
-          "in (0, pi/2] (rad)");
-  require(p.max_steps >= 1, "max_steps", p.max_steps, ">= 1");
-  require(finite(p.w_theta) && p.w_theta >= 0, "w_theta", p.w_theta, "a finite number >= 0");
-  require(finite(p.w_omega) && p.w_omega >= 0, "w_omega", p.w_omega, "a finite number >= 0");
-  require(finite(p.w_tau) && p.w_tau >= 0, "w_tau", p.w_tau, "a finite number >= 0");
-  require(finite(p.theta0_max) && p.theta0_max >= 0 && p.theta0_max < p.theta_max, "theta0_max",
-          p.theta0_max, ">= 0 and below theta_max (rad)");
-  require(finite(p.omega0_max) && p.omega0_max >= 0, "omega0_max", p.omega0_max, "a finite number >= 0 (rad/s)");
+  for_each_field([&](const char* name, auto member, const char* /*doc*/, const Range& r) {
+    const double v = static_cast<double>(p.*member);
+    if (!r.contains(v)) detail::reject(name, v, "in " + r.text());
+  });
+  if (p.theta0_max >= p.theta_max) detail::reject("theta0_max", p.theta0_max, "below theta_max (rad)");
+  if (p.delay_steps() > kMaxDelaySteps) {
+    detail::reject("sensory_delay", p.sensory_delay,
+                   "at most " + std::to_string(kMaxDelaySteps) + " steps of dt (s)");
+  }
 }
 
 }  // namespace pendulum

@@ -1,13 +1,38 @@
-// Mutable state of one environment (the "data" half of the model/state split).
+// Mutable state of one environment (the "data" half of the model/state split), spec
+// model.md. The delay lines are sized by the Model (Model::initial_state, Model::state_at).
 #pragma once
+
+#include <vector>
 
 namespace pendulum {
 
 struct State {
-  double theta = 0.0;  // lean angle from vertical, rad, positive forward
-  double omega = 0.0;  // angular velocity, rad/s
-  double tau = 0.0;    // filter state: applied torque of the previous step tau(t-1), N m
-  int step = 0;        // steps since reset
+  double theta = 0.0;        // lean angle from vertical, rad, positive forward
+  double omega = 0.0;        // angular velocity, rad/s
+  double tau = 0.0;          // filter state: applied torque of the previous step tau(t-1), N m
+  double disturbance = 0.0;  // slow disturbance of the previous step z(t-1), N m
+  double eta_theta = 0.0;    // sensory noise draw on the present observation's lean, standard units
+  double eta_omega = 0.0;    // sensory noise draw on the present observation's velocity, standard units
+  int step = 0;              // steps since reset
+  int head = 0;              // delay-line slot of the oldest entry, theta(t-d), [0, d)
+  std::vector<double> seen;     // delay line [d * 2]: (theta, omega) of steps t-d .. t-1, ring from head
+  std::vector<double> actions;  // efference copy [d]: clipped actions a(t-d) .. a(t-1), ring from head
 };
+
+// Calls f(name, member pointer, unit) for every member of State, in declaration order: the
+// one list that checkpoints and the bindings walk.
+template <class F>
+void for_each_state(F&& f) {
+  f("theta", &State::theta, "rad");
+  f("omega", &State::omega, "rad/s");
+  f("tau", &State::tau, "N m");
+  f("disturbance", &State::disturbance, "N m");
+  f("eta_theta", &State::eta_theta, "1");
+  f("eta_omega", &State::eta_omega, "1");
+  f("step", &State::step, "steps");
+  f("head", &State::head, "slot");
+  f("seen", &State::seen, "rad, rad/s");
+  f("actions", &State::actions, "1");
+}
 
 }  // namespace pendulum

@@ -1,0 +1,54 @@
+// Params: every field by name from for_each_field, with its description and valid range.
+#include <pybind11/stl.h>
+
+#include "common.hpp"
+#include "pendulum/model/model.hpp"
+
+namespace pendulum_bindings {
+
+using namespace pendulum;
+
+void bind_params(py::module_& m) {
+  auto params = py::class_<Params>(m, "Params", "Model parameters (shared/spec/model.md); SI units.");
+  params.def(py::init<>());
+  for_each_field([&](const char* name, auto member, const char* doc, const Range&) {
+    params.def_readwrite(name, member, doc);
+  });
+  params.def("validate", [](const Params& p) { validate(p); }, "Raise ValueError naming the first invalid field.");
+  params.def_property_readonly("effective_inertia", &Params::effective_inertia, "I actually used, kg m^2");
+  params.def_property_readonly("effective_filter_factor", &Params::effective_filter_factor,
+                               "lambda actually used (from muscle_time_constant when it is > 0)");
+  params.def_property_readonly("delay_steps", &Params::delay_steps, "sensory delay d, steps");
+  params.def_property_readonly("observation_dim", &Params::observation_dim);
+  params.def_property_readonly("noise_dim", [](const Params& p) { return Model(p).noise_dim(); },
+                               "standard-normal draws per step");
+  params.def("__copy__", [](const Params& p) { return Params(p); });
+  params.def("__deepcopy__", [](const Params& p, py::dict) { return Params(p); }, py::arg("memo"));
+  params.def(py::pickle(
+      [](const Params& p) {
+        py::dict d;
+        for_each_field([&](const char* name, auto member, const char*, const Range&) { d[name] = p.*member; });
+        return d;
+      },
+      [](py::dict d) {
+        Params p;
+        for_each_field([&](const char* name, auto member, const char*, const Range&) {
+          if (d.contains(name)) p.*member = d[name].cast<std::remove_reference_t<decltype(p.*member)>>();
+        });
+        return p;
+      }));
+  m.def("param_fields", [] {
+    py::list out;
+    for_each_field([&](const char* name, auto, const char* doc, const Range&) { out.append(py::make_tuple(name, doc)); });
+    return out;
+  }, "[(name, description)] of every Params field, in order.");
+  m.def("param_ranges", [] {
+    py::dict out;
+    for_each_field([&](const char* name, auto, const char*, const Range& r) {
+      out[name] = py::make_tuple(r.lo, r.hi, r.lo_open, r.hi_open);
+    });
+    return out;
+  }, "{name: (lo, hi, lo_open, hi_open)}: the valid range of every Params field.");
+}
+
+}  // namespace pendulum_bindings

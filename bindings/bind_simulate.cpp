@@ -1,0 +1,115 @@
+// Closed-loop simulation: open-loop actions, a trained actor or the classical controller;
+// the returned dict's columns come from for_each_column.
+#include <pybind11/stl.h>
+
+#include "common.hpp"
+#include "pendulum/learning/mlp.hpp"
+#include "pendulum/policy.hpp"
+#include "pendulum/simulate.hpp"
+
+namespace pendulum_bindings {
+
+using namespace pendulum;
+
+namespace {
+
+py::dict trajectory_dict(const Trajectory& tr) {
+  py::dict d;
+  const std::size_t n = tr.size();
+  for_each_column([&](const char* name, const char*, const char*, auto value) {
+    std::vector<double> column(n);
+    for (std::size_t k = 0; k < n; ++k) column[k] = value(tr.rows[k]);
+    d[name] = into_numpy(std::move(column));
+  });
+  d["terminated"] = tr.terminated;
+  return d;
+}
+
+// Runs `policy` on a validated model from the given or drawn initial state.
+template <class Policy>
+py::dict run_simulation(const Params& p, Policy&& policy, int n_steps, std::uint64_t seed, py::object xi,
+                        py::object theta0, py::object omega0, bool stop_on_fall) {
+  const Model model(p);
+  if (n_steps < 0) throw py::value_error("n_steps must be >= 0, got " + std::to_string(n_steps));
+  Rng rng(seed);
+  State initial = model.initial_state(rng);
+  if (!theta0.is_none() || !omega0.is_none()) {
+    if (!theta0.is_none()) initial.theta = theta0.cast<double>();
+    if (!omega0.is_none()) initial.omega = omega0.cast<double>();
+    if (!std::isfinite(initial.theta) || !std::isfinite(initial.omega)) {
+      throw py::value_error("theta0 and omega0 must be finite");
+    }
+    model.sensor().prime(initial);  // the delay line starts at the given state
+  }
+  DoubleArray noise;
+  const double* noise_ptr = nullptr;
+  if (!xi.is_none()) {
+    noise = checked_matrix(xi, n_steps, model.noise_dim(), "xi");
+    noise_ptr = noise.data();
+  }
+  Trajectory tr;
+  {
+    py::gil_scoped_release release;
+    tr = simulate(model, policy, n_steps, std::move(initial), rng, noise_ptr, stop_on_fall);
+  }
+  return trajectory_dict(tr);
+}
+
+}  // namespace
+
+void bind_simulate(py::module_& m) {
+  m.def("column_fields", [] {
+    py::list out;
+    for_each_column([&](const char* name, const char* unit, const char* doc, auto) {
+      out.append(py::make_tuple(name, unit, doc));
+    });
+    return out;
+  }, "[(name, unit, description)] of every trajectory column, in order.");
+
+  const char* sim_doc =
+      "Run a trajectory in C++; returns a dict of float64 arrays (column_fields()) and 'terminated'. The "
+      "initial state is drawn from the reset distribution with `seed` (then overridden by theta0/omega0), "
+      "and the noise continues that stream unless `xi` gives it: shape (n_steps, noise_dim), or (n_steps,) "
+      "when noise_dim is 1.";
+  m.def("simulate_actions",
+        [](const Params& p, py::handle actions, std::uint64_t seed, py::object xi, py::object theta0,
+           py::object omega0, bool stop_on_fall) {
+          const DoubleArray a = checked_matrix(actions, -1, Model::action_dim(), "actions");
+          ActionSequencePolicy policy{a.data(), static_cast<std::size_t>(a.shape(0)), Model::action_dim()};
+          return run_simulation(p, policy, static_cast<int>(a.shape(0)), seed, xi, theta0, omega0, stop_on_fall);
+        },
+        py::arg("params"), py::arg("actions"), py::arg("seed") = 0, py::arg("xi") = py::none(),
+        py::arg("theta0") = py::none(), py::arg("omega0") = py::none(), py::arg("stop_on_fall") = true, sim_doc);
+  m.def("simulate_mlp",
+        [](const Params& p, const Mlp& net, int n_steps, std::uint64_t seed, py::object xi, py::object theta0,
+           py::object omega0, bool stop_on_fall) {
+          if (net.input_dim() != p.observation_dim()) {
+            throw py::value_error("policy takes " + std::to_string(net.input_dim()) +
+                                  " inputs but the observation has " + std::to_string(p.observation_dim()));
+          }
+          if (net.output_dim() != Model::action_dim()) {
+            throw py::value_error("policy gives " + std::to_string(net.output_dim()) + " outputs but the model takes " +
+                                  std::to_string(Model::action_dim()) + " actions");
+          }
+          Mlp local = net;  // private workspace: the GIL is released while it runs
+          return run_simulation(p, MlpPolicy{&local}, n_steps, seed, xi, theta0, omega0, stop_on_fall);
+        },
+        py::arg("params"), py::arg("mlp"), py::arg("n_steps"), py::arg("seed") = 0, py::arg("xi") = py::none(),
+        py::arg("theta0") = py::none(), py::arg("omega0") = py::none(), py::arg("stop_on_fall") = true, sim_doc);
+  m.def("simulate_classical",
+        [](const Params& p, double kp, double kd, double ki, int n_steps, std::uint64_t seed, py::object xi,
+           py::object theta0, py::object omega0, bool stop_on_fall) {
+          if (!std::isfinite(kp) || !std::isfinite(kd) || !std::isfinite(ki)) {
+            throw py::value_error("kp, kd and ki must be finite");
+          }
+          return run_simulation(p, ClassicalController(kp, kd, ki, p.tau_max, p.dt), n_steps, seed, xi, theta0,
+                                omega0, stop_on_fall);
+        },
+        py::arg("params"), py::arg("kp"), py::arg("kd"), py::arg("ki"), py::arg("n_steps"), py::arg("seed") = 0,
+        py::arg("xi") = py::none(), py::arg("theta0") = py::none(), py::arg("omega0") = py::none(),
+        py::arg("stop_on_fall") = true,
+        std::string(sim_doc).append(" The classical controller: tau_nc = -kp y_theta - kd y_omega - ki integral "
+                                    "of y_theta dt, on the model's (delayed, noisy) observation y.").c_str());
+}
+
+}  // namespace pendulum_bindings

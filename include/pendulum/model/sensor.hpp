@@ -1,0 +1,88 @@
+// What the controller sees, spec model.md "Sensory feedback and slow disturbance":
+//   y(t) = [theta(t - d) + s_theta * eta_1, omega(t - d) + s_omega * eta_2],   d = round(delay / dt)
+// with the reset state seen until d steps have passed, and, as options, the previous applied
+// torque tau(t-1) and the efference copy a(t-d) .. a(t-1) appended.
+#pragma once
+
+#include <cstddef>
+#include <stdexcept>
+#include <string>
+
+#include "pendulum/model/params.hpp"
+#include "pendulum/model/state.hpp"
+
+namespace pendulum {
+
+struct SensoryChannel {
+  int delay;             // d, steps
+  double noise_theta;    // s_theta, rad
+  double noise_omega;    // s_omega, rad/s
+  bool observe_torque;
+  bool observe_efference;
+
+  explicit SensoryChannel(const Params& p)
+      : delay(p.delay_steps()),
+        noise_theta(p.sensory_noise_theta),
+        noise_omega(p.sensory_noise_omega),
+        observe_torque(p.observe_torque),
+        observe_efference(p.observe_efference) {}
+
+  int observation_dim() const { return 2 + (observe_torque ? 1 : 0) + (observe_efference ? delay : 0); }
+
+  // Sizes the delay lines of s and fills them with its present state and zero actions: what
+  // the controller sees right after a reset.
+  void prime(State& s) const {
+    s.head = 0;
+    s.seen.assign(2 * static_cast<std::size_t>(delay), 0.0);
+    for (int i = 0; i < delay; ++i) s.seen[2 * i] = s.theta, s.seen[2 * i + 1] = s.omega;
+    s.actions.assign(observe_efference ? static_cast<std::size_t>(delay) : 0, 0.0);
+  }
+
+  void check(const State& s) const {
+    const std::size_t d = static_cast<std::size_t>(delay);
+    if (s.seen.size() != 2 * d || s.actions.size() != (observe_efference ? d : 0) || s.head < 0 ||
+        (delay > 0 && s.head >= delay)) {
+      throw std::invalid_argument("state's delay lines do not fit a sensory delay of " + std::to_string(delay) +
+                                  " steps (make states with Model::initial_state or Model::state_at)");
+    }
+  }
+
+  // Writes observation_dim() values.
+  void observe(const State& s, double* out) const {
+    if (delay == 0) {
+      out[0] = s.theta;
+      out[1] = s.omega;
+    } else {
+      out[0] = s.seen[2 * s.head];
+      out[1] = s.seen[2 * s.head + 1];
+    }
+    if (noise_theta > 0.0) out[0] += noise_theta * s.eta_theta;
+    if (noise_omega > 0.0) out[1] += noise_omega * s.eta_omega;
+    int k = 2;
+    if (observe_torque) out[k++] = s.tau;
+    if (observe_efference) {
+      for (int i = 0; i < delay; ++i) out[k++] = s.actions[(s.head + i) % delay];
+    }
+  }
+
+  // Before the step from t: the pre-step state and clipped action enter the delay lines,
+  // replacing those of t - d.
+  void record(State& s, double clipped_action) const {
+    if (delay == 0) return;
+    s.seen[2 * s.head] = s.theta;
+    s.seen[2 * s.head + 1] = s.omega;
+    if (observe_efference) s.actions[s.head] = clipped_action;
+    s.head = s.head + 1 == delay ? 0 : s.head + 1;
+  }
+
+  // Number of standard-normal draws per observation: one per noisy component.
+  int noise_draws() const { return (noise_theta > 0.0 ? 1 : 0) + (noise_omega > 0.0 ? 1 : 0); }
+  // Takes the draws for the next observation from noise[0 .. noise_draws()).
+  void draw(State& s, const double* noise) const {
+    int k = 0;
+    if (noise_theta > 0.0) s.eta_theta = noise[k++];
+    if (noise_omega > 0.0) s.eta_omega = noise[k++];
+  }
+};
+
+}  // namespace pendulum

@@ -1,0 +1,119 @@
+"""Sensory delay and noise, slow disturbance, muscle time constant, efference copy and the
+classical controller, from Python: the C++ fast path against the numpy reference, presets."""
+
+import json
+import pathlib
+
+import gymnasium
+import numpy as np
+import pytest
+
+import pendulum_core as pc
+from reference_model import rk4_rollout
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+
+FEEDBACK = dict(sensory_delay=0.15, sensory_noise_theta=3e-4, sensory_noise_omega=2e-3, slow_disturbance=0.4,
+                slow_time_constant=2.0, muscle_time_constant=0.1, noise_amplitude=2.0, w_tau=0.2)
+
+
+def numpy_classical(kp, kd, ki, p):
+    integral = [0.0]
+
+    def policy(y, k):
+        if ki == 0:
+            return (-kp * y[0] - kd * y[1]) / p.tau_max
+        integral[0] += y[0] * p.dt
+        return (-kp * y[0] - kd * y[1] - ki * integral[0]) / p.tau_max
+    return policy
+
+
+@pytest.mark.parametrize("extra", [{}, {"observe_efference": True, "observe_torque": True},
+                                   {"sensory_noise_theta": 0.0, "slow_disturbance": 0.0}])
+def test_classical_closed_loop_matches_the_numpy_reference(extra):
+    p = pc.make_params(**{**FEEDBACK, **extra})
+    n = 1500
+    rng = np.random.default_rng(5)
+    xi = rng.standard_normal((n, p.noise_dim))
+    ctl = pc.ClassicalController.relative(p, 1.2, 0.35, 0.1)
+    tr = pc.simulate(p, policy=ctl, n_steps=n, seed=3, xi=xi, theta0=0.02, omega0=-0.01, stop_on_fall=False)
+    drawn = pc.Environment(p, seed=3).state  # the reset's own draws of z and the first sensory noise
+    ref = rk4_rollout(p, 0.02, -0.01, xi=xi, policy=numpy_classical(ctl.kp, ctl.kd, ctl.ki, p), n=n,
+                      z0=drawn.disturbance, eta0=(drawn.eta_theta, drawn.eta_omega))
+    for name, _, _ in pc.simulation.COLUMNS:
+        if name != "t":
+            np.testing.assert_allclose(getattr(tr, name), ref[name], rtol=0, atol=1e-11, err_msg=name)
+    assert np.abs(tr.theta).max() > 1e-3 and not tr.terminated
+
+
+def test_the_environment_sees_what_the_reference_sees():
+    p = pc.make_params(**FEEDBACK, observe_efference=True)
+    env = pc.Environment(p, seed=8)
+    s = env.state
+    n = 300
+    xi = np.random.default_rng(0).standard_normal((n, p.noise_dim))
+    actions = 0.03 * np.sin(np.arange(n) * 0.1)
+    ref = rk4_rollout(p, s.theta, s.omega, actions, xi, z0=s.disturbance, eta0=(s.eta_theta, s.eta_omega))
+    seen = [env.observation()]
+    for k in range(n - 1):
+        seen.append(env.step(actions[k], xi=xi[k])[0])
+    assert p.observation_dim == 2 + 15
+    np.testing.assert_allclose(np.array(seen), ref["seen"][:n], rtol=0, atol=1e-12)
+
+
+def test_noise_shapes_are_checked():
+    p = pc.make_params(**FEEDBACK)
+    assert p.noise_dim == 4
+    with pytest.raises(ValueError, match=r"xi must have shape \(10, 4\)"):
+        pc.simulate(p, n_steps=10, xi=np.zeros(10))
+    env = pc.Environment(p)
+    with pytest.raises(ValueError, match=r"xi must have shape \(4,\)"):
+        env.step(0.0, xi=0.5)
+    with pytest.raises(ValueError, match="delay"):
+        env.state = pc.State()  # no delay line
+
+
+def test_presets_are_data_shared_with_the_trainer():
+    assert {"thesis", "delayed"} <= set(pc.preset_names())
+    thesis = pc.make_params(preset="thesis")
+    assert pc.params_to_dict(thesis) == pc.params_to_dict(pc.Params())
+    # configs/thesis.json's env section agrees with the preset on every key it sets.
+    shipped = json.loads((ROOT / "configs" / "thesis.json").read_text())["env"]
+    assert all(pc.load_preset("thesis")[k] == v for k, v in shipped.items())
+    delayed = pc.make_params(preset="delayed", sensory_delay=0.12)
+    assert delayed.sensory_delay == 0.12 and delayed.muscle_time_constant == 0.1
+    assert delayed.effective_filter_factor == pytest.approx(1 - np.exp(-0.1))
+    with pytest.raises(ValueError, match="unknown preset 'thesys'; did you mean 'thesis'"):
+        pc.make_params(preset="thesys")
+
+
+def test_preset_files_are_checked(tmp_path, monkeypatch):
+    (tmp_path / "bad.json").write_text(json.dumps({"env": {"filter_facter": 0.3}}))
+    (tmp_path / "odd.json").write_text(json.dumps({"env": {}, "agent": {}}))
+    monkeypatch.setenv("PENDULUM_PRESETS", str(tmp_path))
+    with pytest.raises(ValueError, match=r"bad.json.*'filter_facter'; did you mean 'filter_factor'"):
+        pc.make_params(preset="bad")
+    with pytest.raises(ValueError, match=r"odd.json: unknown key\(s\) \['agent'\]"):
+        pc.make_params(preset="odd")
+
+
+def test_ranges_are_in_the_table_and_validation_walks_it():
+    ranges = pc._core.param_ranges()
+    assert set(ranges) == set(pc.param_names())
+    assert ranges["filter_factor"] == (0.0, 1.0, True, False)
+    with pytest.raises(ValueError, match=r"'sensory_delay' = -0.1: must be in \[0, 2\]"):
+        pc.make_params(sensory_delay=-0.1)
+    with pytest.raises(ValueError, match="slow_time_constant"):
+        pc.make_params(slow_time_constant=0.0)
+
+
+def test_gym_env_takes_a_preset_and_reports_every_signal():
+    env = gymnasium.make("pendulum_core/InvertedPendulumSway-v0", preset="delayed", observe_efference=True)
+    obs, _ = env.reset(seed=1)
+    assert obs.shape == (2 + 15,)
+    obs, reward, terminated, truncated, info = env.step(np.array([0.01], dtype=np.float32))
+    assert set(info) == {name for name, _, _ in pc._core.signal_fields()}
+    assert info["disturbance"] != 0.0
+    assert env.observation_space.contains(obs)
+    thesis = gymnasium.make("Inverted_Pendulum-v0")
+    assert pc.params_to_dict(thesis.unwrapped.params) == pc.params_to_dict(pc.make_params(preset="thesis"))
