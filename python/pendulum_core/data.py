@@ -97,15 +97,29 @@ def _numeric_columns(path: pathlib.Path, text: str, delimiter: str, wanted: list
     return {w: out[:, c] for c, w in enumerate(wanted)}
 
 
+def _uniform_tolerance(step: float) -> float:
+    """How far a time stamp may sit from a uniform grid and still count as on it (rounding)."""
+    return 1e-6 + 1e-3 * step
+
+
 def _sampling_rate(path: pathlib.Path, t: np.ndarray) -> float:
+    """The time column's sampling rate. When every stamp lies on t[0] + k/fs for a whole number of
+    Hz fs, to the rounding of the printed column, that nominal rate is returned exactly: a column
+    printed as 0.010, 0.020, ... gives 100.0 Hz, not 1/median(diff t) = 100.00000000000213 Hz,
+    whose Welch bins would fall just beside the 1 Hz and 5 Hz band edges."""
     dt = np.diff(t)
     step = float(np.median(dt))
     if not step > 0:
         raise DataError(f"{path}: time column does not increase")
     worst = int(np.argmax(np.abs(dt - step)))
-    if abs(dt[worst] - step) > 1e-6 + 1e-3 * step:
+    if abs(dt[worst] - step) > _uniform_tolerance(step):
         raise DataError(f"{path}: time column is not uniform: step {dt[worst]:.6g} s at row {worst + 3}, "
                         f"the median step is {step:.6g} s")
+    nominal = float(round(1.0 / step))
+    if nominal > 0:
+        grid = t[0] + np.arange(t.size) / nominal
+        if np.max(np.abs(t - grid)) <= _uniform_tolerance(step):
+            return nominal
     return 1.0 / step
 
 

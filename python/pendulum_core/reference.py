@@ -129,7 +129,7 @@ def _percentiles(per_subject: list[float], source: str) -> ReferenceRange:
 
 
 def reference_ranges(data_dir, age_group: str = "Young", vision: str = "Open",
-                     surface: str = "Firm", f_max_hz: float = 5.0) -> ReferenceTable:
+                     surface: str = "Firm", f_max_hz: float = sway.F_MAX_HZ) -> ReferenceTable:
     """Percentiles across the subjects of a group, from DATA/hbedb."""
     hbedb = pathlib.Path(data_dir) / "hbedb"
     table = load_hbedb_metadata(hbedb / "BDSinfoCOP.txt")
@@ -152,7 +152,7 @@ def reference_ranges(data_dir, age_group: str = "Young", vision: str = "Open",
             continue
         values, spectrum = axis_summary(trial.ap_mm, trial.fs_hz)
         by_subject.setdefault(trial.subject, []).append(values)
-        band = spectrum.f_hz <= f_max_hz
+        band = sway.at_or_below(spectrum.f_hz, f_max_hz)
         if f_grid is None:
             f_grid = spectrum.f_hz[band]
         if spectrum.f_hz[band].shape == f_grid.shape and np.allclose(spectrum.f_hz[band], f_grid):
@@ -171,14 +171,14 @@ def reference_ranges(data_dir, age_group: str = "Young", vision: str = "Open",
     return ReferenceTable(age_group, vision, surface, ranges, spectrum, provenance)
 
 
-def builtin_reference(age_group: str = "Young", vision: str = "Open") -> ReferenceTable:
+def builtin_reference(age_group: str = "Young", vision: str = "Open", surface: str = "Firm") -> ReferenceTable:
     """The packaged table (tools/make_reference_table.py writes it from the data)."""
     tables = json.loads(BUILTIN.read_text())["tables"]
     for t in tables:
-        if t["age_group"] == age_group and t["vision"] == vision:
+        if (t["age_group"], t["vision"], t["surface"]) == (age_group, vision, surface):
             return ReferenceTable.from_dict(t)
-    raise ValueError(f"no built-in reference for age group {age_group!r}, vision {vision!r}; "
-                     f"known: {[(t['age_group'], t['vision']) for t in tables]}")
+    raise ValueError(f"no built-in reference for age group {age_group!r}, vision {vision!r}, surface {surface!r}; "
+                     f"known: {[(t['age_group'], t['vision'], t['surface']) for t in tables]}")
 
 
 @dataclass(frozen=True)
@@ -219,7 +219,8 @@ class ModelSway:
     per_run: list[dict[str, float]] = field(repr=False)
 
 
-def model_sway(trajectories, *, t_skip_s: float = 5.0, lowpass_hz: float | None = 10.0) -> ModelSway:
+def model_sway(trajectories, *, t_skip_s: float = sway.MODEL_T_SKIP_S,
+               lowpass_hz: float | None = 10.0) -> ModelSway:
     """Measures of the model's COP (AP) comparable to the reference, averaged over runs."""
     per_run, spectra = [], []
     for tr in trajectories:

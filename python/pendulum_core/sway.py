@@ -12,6 +12,16 @@ from scipy import integrate, signal, stats
 
 CHI2_95_2DOF = 5.991464547107979  # 95% point of chi-square with 2 dof (2.4478^2)
 
+MODEL_T_SKIP_S = 5.0  # initial transient of a closed-loop model run discarded before measuring (metrics.md)
+F_MAX_HZ = 5.0  # upper edge of the spectral band (metrics.md)
+BAND_RTOL = 1e-9  # band edges are inclusive to this relative tolerance (far below one Welch bin)
+
+
+def at_or_below(f_hz, edge_hz: float) -> np.ndarray:
+    """f <= edge_hz, inclusive to a relative BAND_RTOL, so that a bin computed as k * fs / nfft
+    on an edge (1 Hz, 5 Hz) stays in the band when fs carries rounding from a time column."""
+    return np.asarray(f_hz) <= edge_hz * (1.0 + BAND_RTOL)
+
 
 @dataclass(frozen=True)
 class AxisMeasures:
@@ -43,7 +53,8 @@ class Spectrum:
 
 @dataclass(frozen=True)
 class SpectralMeasures:
-    """Frequency-domain measures over 0 < f <= f_max_hz (metrics.md, "Frequency domain")."""
+    """Frequency-domain measures over 0 < f <= f_max_hz (metrics.md, "Frequency domain"); the
+    edges are inclusive to a relative BAND_RTOL."""
 
     f_peak_hz: float
     f_mean_hz: float
@@ -131,14 +142,14 @@ def welch_psd(x_mm, fs: float, *, nperseg: int | None = None, noverlap: int | No
 def mean_frequency(spectrum: Spectrum, f_max_hz: float | None = None) -> float:
     """Power-weighted mean frequency trapz(f P) / trapz(P) over 0 <= f <= f_max_hz (all by default)."""
     f, p = spectrum.f_hz, spectrum.psd_mm2_hz
-    band = np.ones(f.size, dtype=bool) if f_max_hz is None else f <= f_max_hz
+    band = np.ones(f.size, dtype=bool) if f_max_hz is None else at_or_below(f, f_max_hz)
     return float(integrate.trapezoid(f[band] * p[band], f[band]) / integrate.trapezoid(p[band], f[band]))
 
 
-def spectral_measures(spectrum: Spectrum, f_max_hz: float = 5.0) -> SpectralMeasures:
+def spectral_measures(spectrum: Spectrum, f_max_hz: float = F_MAX_HZ) -> SpectralMeasures:
     """F_peak, F_mean, F50/F80/F95 and the fraction of power below 1 Hz over 0 < f <= f_max_hz."""
     f, p = spectrum.f_hz, spectrum.psd_mm2_hz
-    band = (f > 0) & (f <= f_max_hz)
+    band = (f > 0) & at_or_below(f, f_max_hz)
     if band.sum() < 2:
         raise ValueError(f"fewer than two PSD frequencies in (0, {f_max_hz}] Hz: the signal is too short")
     fb, pb = f[band], p[band]
@@ -150,7 +161,7 @@ def spectral_measures(spectrum: Spectrum, f_max_hz: float = 5.0) -> SpectralMeas
     def percentile_frequency(q: float) -> float:
         return float(fb[np.argmax(cum >= q * total)])
 
-    below = fb <= 1.0
+    below = at_or_below(fb, 1.0)
     return SpectralMeasures(
         f_peak_hz=float(fb[np.argmax(pb)]),
         f_mean_hz=float(integrate.trapezoid(fb * pb, fb) / integrate.trapezoid(pb, fb)),
@@ -175,10 +186,11 @@ class SwayMeasures:
 
 
 def sway_measures(
-    x_mm, fs: float, *, t_skip_s: float = 0.0, lowpass_hz: float | None = 10.0, f_max_hz: float = 5.0
+    x_mm, fs: float, *, t_skip_s: float = 0.0, lowpass_hz: float | None = 10.0, f_max_hz: float = F_MAX_HZ
 ) -> SwayMeasures:
     """Time and frequency measures of one axis after discarding t_skip_s and (by default)
-    the 10 Hz zero-lag low-pass of metrics.md. Human trials: t_skip_s = 0; model runs: 5 s."""
+    the 10 Hz zero-lag low-pass of metrics.md. Human trials: t_skip_s = 0; model runs:
+    MODEL_T_SKIP_S."""
     x, fs = _as_signal(x_mm), _check_fs(fs)
     skip = int(round(t_skip_s * fs))
     if skip >= x.size - 4:

@@ -49,7 +49,7 @@ def test_trial_loader_returns_mm_fs_and_condition(shared_data):
 
 def test_com_trajectory(shared_data):
     com = load_com_trajectory(shared_data / "com" / "postureData.txt.gz")
-    assert com.fs_hz == pytest.approx(100.0)
+    assert com.fs_hz == 100.0
     assert np.sqrt(np.mean(com.ap_mm**2)) == pytest.approx(4.4, abs=0.05)
     assert np.sqrt(np.mean(com.ml_mm**2)) == pytest.approx(2.3, abs=0.05)
 
@@ -129,3 +129,63 @@ def test_compare_gives_verdicts():
     assert rows["ellipse_area_mm2"].within is None  # not comparable for a one-axis model
     outside = dict(inside, ap_mean_velocity_mm_s=110.0)
     assert {c.name: c for c in compare(outside, table)}["ap_mean_velocity_mm_s"].within is False
+
+
+# ---- band edges on human data: the time column's rounding must not move the 1 Hz and 5 Hz bins ----
+
+def band_by_hand(x, fs=100.0):
+    """Power below 1 Hz and F_mean over (0, 5] Hz from scipy's Welch at exactly fs, summed here."""
+    from scipy import signal
+
+    n = x.size
+    nfft = round(n / 2)
+    f, p = signal.welch(x, fs, window="hann", nperseg=nfft, noverlap=nfft // 2, detrend="linear")
+    df = fs / nfft
+    k1, k5 = round(1.0 / df), round(5.0 / df)  # the bins at exactly 1 Hz and 5 Hz
+    assert f[k1] == pytest.approx(1.0, rel=1e-12) and f[k5] == pytest.approx(5.0, rel=1e-12)
+    fb, pb = f[1:k5 + 1], p[1:k5 + 1]
+    area = np.sum((pb[1:] + pb[:-1]) / 2) * df
+    below = np.sum((pb[1:k1] + pb[:k1 - 1]) / 2) * df
+    fp = fb * pb
+    return below / area, np.sum((fp[1:] + fp[:-1]) / 2) * df / area
+
+
+def test_human_trial_keeps_the_edge_bins(shared_data):
+    path = shared_data / "hbedb" / "trials" / "BDS00001.txt.gz"
+    raw = np.loadtxt(gzip.open(path, "rt"), skiprows=1)  # read here, not by the loader
+    assert 1 / np.median(np.diff(raw[:, 0])) != 100.0  # the rounding this guards against
+    ap = raw[:, 7] * 10.0
+    ap -= ap.mean()
+    below, f_mean = band_by_hand(ap)
+    trial = load_hbedb_trial(path)
+    assert trial.fs_hz == 100.0  # the nominal rate, exactly
+    s = sway.sway_measures(trial.ap_mm, trial.fs_hz, lowpass_hz=None).spectral
+    assert s.power_below_1hz == pytest.approx(below, rel=1e-9)
+    assert s.f_mean_hz == pytest.approx(f_mean, rel=1e-9)
+    # the band comparison itself tolerates the rate that 1/median(diff t) gives
+    s = sway.sway_measures(trial.ap_mm, 1 / np.median(np.diff(raw[:, 0])), lowpass_hz=None).spectral
+    assert s.power_below_1hz == pytest.approx(below, rel=1e-9)
+    assert s.f_mean_hz == pytest.approx(f_mean, rel=1e-9)
+
+
+def test_synthetic_trial_with_a_rounded_time_column(tmp_path):
+    n = 6000
+    t = np.arange(1, n + 1) * 0.01  # written as 0.010, 0.020, ... like HBEDB
+    cop_cm = 0.3 * np.sin(2 * np.pi * 0.4 * t) + 0.05 * np.random.default_rng(4).standard_normal(n)
+    trial = load_hbedb_trial(write_trial(tmp_path / "BDS2.txt", rows=n, time=t, cop=cop_cm))
+    assert trial.fs_hz == 100.0
+    ap = np.round(cop_cm, 6) * 10.0  # the loader reads what write_trial printed
+    below, f_mean = band_by_hand(ap - ap.mean())
+    s = sway.sway_measures(trial.ap_mm, trial.fs_hz, lowpass_hz=None).spectral
+    assert s.power_below_1hz == pytest.approx(below, rel=1e-9)
+    assert s.f_mean_hz == pytest.approx(f_mean, rel=1e-9)
+
+
+def test_a_clock_off_its_nominal_rate_is_not_rounded(tmp_path):
+    t = np.arange(1, 601) / 100.02  # 100.02 Hz, printed to the microsecond
+    path = tmp_path / "BDS3.txt"
+    write_trial(path, time=t)
+    text = path.read_text().splitlines()
+    text[1:] = [f"{a:.6f}" + line[line.index("\t"):] for a, line in zip(t, text[1:])]
+    path.write_text("\n".join(text) + "\n")
+    assert load_hbedb_trial(path).fs_hz == pytest.approx(100.02, rel=1e-6)
