@@ -1,31 +1,34 @@
 """Figures for the report. Each function takes analysis results and returns a matplotlib
-Figure; nothing here reads or writes files."""
+Figure; nothing here reads or writes files.
+
+The figures are made with the object API (matplotlib.figure.Figure), not pyplot: they need no
+backend, `fig.savefig(path)` works headless, and importing this module leaves the backend that
+the user (or Gymnasium's render_mode="human") chose alone. To show one interactively, use
+pyplot's own figure manager, or save it."""
 
 from __future__ import annotations
 
-import matplotlib
-
-matplotlib.use("Agg")  # figures are written to files; no display needed
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 
 from .reference import ReferenceTable
 from .simulation import Trajectory
-from .sway import Spectrum, lowpass, spectral_measures
+from .sway import F_MAX_HZ, MODEL_T_SKIP_S, Spectrum, at_or_below, lowpass, spectral_measures
 
 MODEL, HUMAN, PD, BAND = "#1f4e9c", "#c0392b", "#7f8c8d", "#f5b7b1"
 
 
-def sway_traces(model: Trajectory, *, t_skip_s: float = 5.0, seconds: float = 30.0,
+def sway_traces(model: Trajectory, *, t_skip_s: float = MODEL_T_SKIP_S, seconds: float = 30.0,
                 human_cop_mm: np.ndarray | None = None, human_com_mm: np.ndarray | None = None,
-                human_fs: float = 100.0, human_label: str = "") :
+                human_fs: float = 100.0, human_label: str = "") -> Figure:
     """Model COP and COM (mm) over `seconds`, beside a real person's, on one scale (thesis Fig. 5.1, 4.3)."""
     fs = model.fs
     k0, k1 = int(t_skip_s * fs), int((t_skip_s + seconds) * fs)
     t = model.t[k0:k1] - model.t[k0]
     cop = model.cop[k0:k1] * 1e3
     rows = 2 if human_cop_mm is not None else 1
-    fig, axes = plt.subplots(rows, 1, figsize=(10, 3.2 * rows), sharex=True, sharey=True, squeeze=False)
+    fig = Figure(figsize=(10, 3.2 * rows))
+    axes = fig.subplots(rows, 1, sharex=True, sharey=True, squeeze=False)
     ax = axes[0, 0]
     ax.plot(t, cop - cop.mean(), color=MODEL, alpha=0.25, lw=0.6, label="COP, raw")
     filtered = lowpass(model.cop * 1e3, fs)[k0:k1]
@@ -57,19 +60,20 @@ def sway_traces(model: Trajectory, *, t_skip_s: float = 5.0, seconds: float = 30
 
 
 def psd_against_reference(model: Spectrum, reference: ReferenceTable, *, pd: Spectrum | None = None,
-                          f_max_hz: float = 5.0):
+                          f_max_hz: float = F_MAX_HZ) -> Figure:
     """Model COP PSD against the group's median and 5-95% band; model F50 and F80 marked."""
-    fig, ax = plt.subplots(figsize=(8, 4.5))
+    fig = Figure(figsize=(8, 4.5))
+    ax = fig.subplots()
     spec = reference.spectrum
     if spec is not None:
         band = spec.f_hz > 0
         ax.fill_between(spec.f_hz[band], spec.p5[band], spec.p95[band], color=BAND, alpha=0.6,
                         label=f"{reference.group}: 5-95% ({spec.n_subjects} subjects)")
         ax.plot(spec.f_hz[band], spec.p50[band], color=HUMAN, lw=1.5, label="group median")
-    keep = (model.f_hz > 0) & (model.f_hz <= f_max_hz)
+    keep = (model.f_hz > 0) & at_or_below(model.f_hz, f_max_hz)
     ax.plot(model.f_hz[keep], model.psd_mm2_hz[keep], color=MODEL, lw=1.5, label="model COP")
     if pd is not None:
-        k = (pd.f_hz > 0) & (pd.f_hz <= f_max_hz)
+        k = (pd.f_hz > 0) & at_or_below(pd.f_hz, f_max_hz)
         ax.plot(pd.f_hz[k], pd.psd_mm2_hz[k], color=PD, lw=1.0, ls="--", label="PD reference controller")
     m = spectral_measures(model, f_max_hz)
     for f, name in ((m.f50_hz, "F50"), (m.f80_hz, "F80")):
@@ -87,12 +91,13 @@ def psd_against_reference(model: Spectrum, reference: ReferenceTable, *, pd: Spe
     return fig
 
 
-def torque_and_velocity(model: Trajectory, *, t_skip_s: float = 5.0, seconds: float = 10.0):
+def torque_and_velocity(model: Trajectory, *, t_skip_s: float = MODEL_T_SKIP_S, seconds: float = 10.0) -> Figure:
     """Controller and applied torque, and angular velocity, over time (thesis Fig. 5.2, 5.4, 5.5)."""
     fs = model.fs
     k0, k1 = int(t_skip_s * fs), int((t_skip_s + seconds) * fs)
     t = model.t[k0:k1]
-    fig, axes = plt.subplots(2, 1, figsize=(10, 5.5), sharex=True)
+    fig = Figure(figsize=(10, 5.5))
+    axes = fig.subplots(2, 1, sharex=True)
     axes[0].plot(t, model.tau[k0:k1], color=PD, lw=0.6, label="applied torque tau (noisy, filtered)")
     axes[0].plot(t, model.tau_nc[k0:k1], color=MODEL, lw=1.2, label="controller torque tau_nc")
     axes[0].set_ylabel("ankle torque (N m)")
@@ -104,9 +109,10 @@ def torque_and_velocity(model: Trajectory, *, t_skip_s: float = 5.0, seconds: fl
     return fig
 
 
-def learning_curves(episodes: list[dict], evals: list[dict], reference: dict | None = None):
+def learning_curves(episodes: list[dict], evals: list[dict], reference: dict | None = None) -> Figure:
     """Episode returns, and per evaluation the survival and the mean cost, against env steps."""
-    fig, axes = plt.subplots(1, 3, figsize=(13, 3.6))
+    fig = Figure(figsize=(13, 3.6))
+    axes = fig.subplots(1, 3)
     if episodes:
         steps = np.array([e["step"] for e in episodes])
         ret = np.array([e["return"] for e in episodes])
@@ -131,11 +137,12 @@ def learning_curves(episodes: list[dict], evals: list[dict], reference: dict | N
     return fig
 
 
-def stability_curves(curves: dict[str, tuple[np.ndarray, np.ndarray]], *, title: str = ""):
+def stability_curves(curves: dict[str, tuple[np.ndarray, np.ndarray]], *, title: str = "") -> Figure:
     """Evaluation cost relative to the PD reference against env steps, one line per run.
 
     curves: label -> (steps [k], cost_vs_pd [k])."""
-    fig, ax = plt.subplots(figsize=(7.5, 3.8))
+    fig = Figure(figsize=(7.5, 3.8))
+    ax = fig.subplots()
     for label, (steps, ratio) in curves.items():
         ax.plot(steps, ratio, "o-", ms=3, lw=1.2, label=label)
     ax.axhline(1.0, color=PD, ls="--", lw=1, label="PD reference")

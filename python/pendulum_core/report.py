@@ -91,12 +91,10 @@ def main(argv: list[str] | None = None) -> int:
 
     figures: dict[str, pathlib.Path] = {}
     from . import plots
-    import matplotlib.pyplot as plt
 
     def save(name, fig):
         path = out / f"{name}.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
+        fig.savefig(path, dpi=110)  # an object-API Figure: no pyplot, nothing to close
         figures[name] = path
 
     rows, msway, pdsway = [], None, None
