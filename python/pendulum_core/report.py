@@ -1,25 +1,36 @@
-"""python -m pendulum_core.report RUN_DIR [--data DIR] [--out DIR]
+"""python -m pendulum_core.report RUN_DIR [--data DIR] [--out DIR] [--age-group G] [--vision V] [--surface S]
 
 Simulates a trained run closed-loop (noise on, deterministic policy) over several seeds,
-measures its sway like a force plate would, compares it with real people, and writes PNG
-figures, an animation and one page (report.md, and report.html with everything embedded)."""
+measures its sway like a force plate would, compares it with real people of one group, and
+writes PNG figures, an animation and one page (report.md, and report.html with everything
+embedded)."""
 
 from __future__ import annotations
 
 import argparse
 import base64
 import html
+import math
+import mimetypes
 import pathlib
+import re
 import sys
 import time
 
+import markdown
 import numpy as np
+from markdown.extensions import Extension
+from markdown.treeprocessors import Treeprocessor
 
+from . import _core
 from .data import DataError, hbedb_trial_files, load_com_trajectory, load_hbedb_metadata, load_hbedb_trial
 from .reference import builtin_reference, compare, model_sway, reference_ranges
 from .render import render_frame
 from .runs import load_run
 from .simulation import pd_reference, simulate
+from .sway import MODEL_T_SKIP_S
+
+AGE_GROUPS, VISIONS, SURFACES = ("Young", "Old"), ("Open", "Closed"), ("Firm", "Foam")
 
 
 def log(msg: str) -> None:
@@ -31,7 +42,7 @@ def write_gif(path: pathlib.Path, params, trajectory, *, seconds: float = 10.0, 
     from PIL import Image
 
     step = max(1, int(round(trajectory.fs / fps)))
-    k0 = int(5 * trajectory.fs)
+    k0 = int(MODEL_T_SKIP_S * trajectory.fs)
     idx = range(k0, min(len(trajectory.t), k0 + int(seconds * trajectory.fs)), step)
     frames = [Image.fromarray(render_frame(params, trajectory.theta[k], cop=trajectory.cop[k],
                                            tau=trajectory.tau[k], size=320, lean_gain=lean_gain)) for k in idx]
@@ -44,6 +55,75 @@ def fmt(x: float) -> str:
     return f"{x:.3g}" if abs(x) < 1000 else f"{x:,.0f}"
 
 
+def md_text(text: str) -> str:
+    """Plain text made safe for a Markdown paragraph or table cell (an underscore inside a word,
+    as in tau_max, is no emphasis and stays as it is)."""
+    text = html.escape(text, quote=False)
+    text = re.sub(r"([\\`*|\[\]])", r"\\\1", text)
+    return re.sub(r"(?<!\w)_|_(?!\w)", r"\\_", text)
+
+
+def _param_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    return str(v) if isinstance(v, int) else f"{v:.6g}"
+
+
+def _same(a, b) -> bool:
+    if isinstance(a, float) and isinstance(b, float):
+        return math.isclose(a, b, rel_tol=1e-12, abs_tol=0.0)
+    return a == b
+
+
+def model_description(params) -> tuple[str, list[str]]:
+    """Markdown describing `params`: a sentence on which fields differ from the defaults
+    (pendulum_core.Params()), and a table of every field with its value, default and description
+    (pendulum_core._core.param_fields(), so fields added to the core appear here by themselves)."""
+    defaults = _core.Params()
+    fields = _core.param_fields()
+    changed = [(name, desc) for name, desc in fields if not _same(getattr(params, name), getattr(defaults, name))]
+    if changed:
+        diffs = "; ".join(f"`{name}` = {_param_value(getattr(params, name))} (default "
+                          f"{_param_value(getattr(defaults, name))}: {md_text(desc)})" for name, desc in changed)
+        summary = (f"The run's model (its `config.json`) differs from the defaults (`pendulum_core.Params()`) in "
+                   f"{len(changed)} of {len(fields)} parameters: {diffs}.")
+    else:
+        summary = f"The run's model (its `config.json`) has all {len(fields)} parameters at their defaults " \
+                  "(`pendulum_core.Params()`)."
+    names = {name for name, _ in changed}
+    rows = ["| parameter | value | default | description |", "|---|---|---|---|"]
+    for name, desc in fields:
+        value = _param_value(getattr(params, name))
+        rows.append(f"| `{name}` | {f'**{value}**' if name in names else value} | "
+                    f"{_param_value(getattr(defaults, name))} | {md_text(desc)} |")
+    return summary, rows
+
+
+def _com_rms_mm(trajectories) -> float:
+    """Mean over runs of the COM's RMS (mean removed) after the transient, mm; nan without runs."""
+    rms = [np.std(t.com[int(MODEL_T_SKIP_S * t.fs):]) * 1e3 for t in trajectories if not t.terminated]
+    return float(np.mean(rms)) if rms else float("nan")
+
+
+def _real_traces(data_dir: pathlib.Path, group: tuple[str, str, str], group_name: str):
+    """The first HBEDB trial of the group (AP COP, mm, and a label) and the recorded COM (or Nones)."""
+    cop = com = None
+    label = ""
+    try:
+        table = load_hbedb_metadata(data_dir / "hbedb" / "trials.csv")
+        for path in hbedb_trial_files(data_dir):
+            trial = load_hbedb_trial(path, table)
+            if (trial.age_group, trial.vision, trial.surface) == group:
+                cop, label = trial.ap_mm, f"HBEDB {trial.name}, subject {trial.subject}, {group_name}"
+                break
+        else:
+            log(f"no raw HBEDB trial of {group_name} in {data_dir}: no real COP trace")
+        com = load_com_trajectory(data_dir / "com" / "postureData.txt.gz")
+    except (DataError, OSError) as e:
+        log(f"no real traces: {e}")
+    return cop, label, com
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m pendulum_core.report", description=__doc__.splitlines()[0])
     ap.add_argument("run_dir", help="a run directory written by ./build/train")
@@ -53,6 +133,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seeds", type=int, default=5, help="closed-loop runs (default 5)")
     ap.add_argument("--seconds", type=float, default=60.0, help="length of each run, s (default 60)")
     ap.add_argument("--raw", action="store_true", help="measure model COP without the 10 Hz low-pass")
+    ap.add_argument("--age-group", choices=AGE_GROUPS, default="Young", help="reference group's age (default Young)")
+    ap.add_argument("--vision", choices=VISIONS, default="Open", help="reference group's eyes (default Open)")
+    ap.add_argument("--surface", choices=SURFACES, default="Firm",
+                    help="reference group's surface (default Firm; the raw trials and the built-in table are firm only)")
     args = ap.parse_args(argv)
     t_start = time.perf_counter()
     try:
@@ -63,6 +147,18 @@ def main(argv: list[str] | None = None) -> int:
     if args.seeds < 1 or not args.seconds > 10:
         print("error: --seeds must be >= 1 and --seconds > 10", file=sys.stderr)
         return 2
+    group = (args.age_group, args.vision, args.surface)
+    try:
+        if args.data:
+            log(f"reference ranges from {args.data}")
+            reference = reference_ranges(args.data, *group)
+        else:
+            reference = builtin_reference(*group)
+    except (DataError, OSError, ValueError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    ref_note = (f"{reference.group}; {reference.provenance}" if args.data
+                else f"{reference.group}; the built-in table (tools/make_reference_table.py), {reference.provenance}")
     out = pathlib.Path(args.out) if args.out else run.path / "report"
     out.mkdir(parents=True, exist_ok=True)
     p = run.params
@@ -77,18 +173,6 @@ def main(argv: list[str] | None = None) -> int:
     cost = float(np.mean(np.concatenate([-t.reward for t in model_runs])))
     pd_cost = float(np.mean(np.concatenate([-t.reward for t in pd_runs])))
 
-    if args.data:
-        log(f"reference ranges from {args.data}")
-        try:
-            reference = reference_ranges(args.data)
-        except (DataError, OSError) as e:
-            print(f"error: {e}", file=sys.stderr)
-            return 2
-    else:
-        reference = builtin_reference()
-    ref_note = (f"{reference.group}; {reference.provenance}" if args.data
-                else f"{reference.group}; the built-in table (tools/make_reference_table.py), {reference.provenance}")
-
     figures: dict[str, pathlib.Path] = {}
     from . import plots
 
@@ -97,26 +181,19 @@ def main(argv: list[str] | None = None) -> int:
         fig.savefig(path, dpi=110)  # an object-API Figure: no pyplot, nothing to close
         figures[name] = path
 
-    rows, msway, pdsway = [], None, None
+    rows, pd_rows, msway, pdsway = [], {}, None, None
+    human_com, human_label = None, ""
     if standing:
         msway = model_sway(standing, lowpass_hz=lowpass_hz)
         pdsway = model_sway(pd_runs, lowpass_hz=lowpass_hz)
         rows = compare(msway.values, reference)
-        human_cop = human_com = None
-        human_label = ""
+        pd_rows = {c.name: c for c in compare(pdsway.values, reference)}
+        human_cop = None
         if args.data:
-            try:
-                table = load_hbedb_metadata(pathlib.Path(args.data) / "hbedb" / "trials.csv")
-                for path in hbedb_trial_files(args.data):
-                    trial = load_hbedb_trial(path, table)
-                    if (trial.age_group, trial.vision, trial.surface) == ("Young", "Open", "Firm"):
-                        human_cop, human_label = trial.ap_mm, f"HBEDB {trial.name}, subject {trial.subject}, young, eyes open"
-                        break
-                human_com = load_com_trajectory(pathlib.Path(args.data) / "com" / "postureData.txt.gz").ap_mm
-            except (DataError, OSError) as e:
-                log(f"no real traces: {e}")
+            human_cop, human_label, human_com = _real_traces(pathlib.Path(args.data), group, reference.group)
         log("figures")
-        save("sway", plots.sway_traces(standing[0], human_cop_mm=human_cop, human_com_mm=human_com,
+        save("sway", plots.sway_traces(standing[0], human_cop_mm=human_cop,
+                                       human_com_mm=None if human_com is None else human_com.ap_mm,
                                        human_label=human_label))
         save("psd", plots.psd_against_reference(msway.spectrum, reference, pd=pdsway.spectrum))
         save("torque_velocity", plots.torque_and_velocity(standing[0]))
@@ -126,18 +203,19 @@ def main(argv: list[str] | None = None) -> int:
 
     # ---- the page ----
     out_of_range = [c for c in rows if c.within is False]
+    model_summary, model_table = model_description(p)
     lines = [f"# Sway report: {run.path.name}", "",
              f"Policy `actor_{args.actor}.txt`; {args.seeds} closed-loop runs of {args.seconds:g} s (seeds "
-             f"{seeds[0]}-{seeds[-1]}), motor noise on, no exploration noise; first 5 s discarded; model COP "
-             f"{'low-passed at 10 Hz (zero-lag 4th-order Butterworth), as the reference data were' if lowpass_hz else 'raw (no low-pass)'}.",
+             f"{seeds[0]}-{seeds[-1]}), motor noise on, no exploration noise; first {MODEL_T_SKIP_S:g} s discarded; "
+             f"model COP {'low-passed at 10 Hz (zero-lag 4th-order Butterworth), as the reference data were' if lowpass_hz else 'raw (no low-pass)'}.",
              "",
-             f"Model: noise c = {p.noise_amplitude:.3g} N m, filter lambda = {p.filter_factor}, "
-             f"m = {p.mass} kg, l = {p.length} m, b = {p.damping}, k = {p.stiffness}.", "",
+             model_summary, "",
              f"- Survival: {len(standing)}/{len(model_runs)} runs stood for the whole {args.seconds:g} s.",
              f"- Mean cost per step: {cost:.3g} ({cost / pd_cost:.2f}x the PD reference under the same noise).",
-             f"- Reference group: {ref_note}", ""]
+             f"- Reference group: {md_text(ref_note)}", ""]
     if rows:
         lines += ["## Measures against healthy people", "",
+                  f"Reference group: {reference.group}.", "",
                   "| measure | unit | model | PD reference | p5 | p50 | p95 | within 5-95%? |",
                   "|---|---|---|---|---|---|---|---|"]
         for c in rows:
@@ -145,98 +223,101 @@ def main(argv: list[str] | None = None) -> int:
             verdict = {True: "yes", False: "**no**", None: "n/a"}[c.within]
             note = f" ({c.note})" if c.note else ""
             pd_value = pdsway.values.get(c.name, float("nan"))
-            lines.append(f"| {c.label}{note} | {c.unit} | {fmt(c.model)} | {fmt(pd_value)} | "
+            lines.append(f"| {md_text(c.label + note)} | {md_text(c.unit)} | {fmt(c.model)} | {fmt(pd_value)} | "
                          f"{fmt(r.p5) if r else 'n/a'} | {fmt(r.p50) if r else 'n/a'} | {fmt(r.p95) if r else 'n/a'} | "
                          f"{verdict} |")
-        lines += ["", f"Percentiles are across subjects (n = {reference.ranges['ap_rms_mm'].n_subjects} with raw "
-                      f"trials, {reference.ranges['resultant_velocity_mm_s'].n_subjects} in the dataset's table), "
-                      "each subject the median of their trials.", ""]
-        lines += ["## How human-like is it?", ""]
-        if out_of_range:
-            worst = ", ".join(f"{c.label} {fmt(c.model)} {c.unit} (people: {fmt(c.reference.p5)}-{fmt(c.reference.p95)})"
-                              for c in out_of_range)
-            lines.append(f"Outside the healthy range on {len(out_of_range)} of "
-                         f"{sum(c.within is not None for c in rows)} comparable measures: {worst}.")
-        else:
-            lines.append("Within the healthy range on every comparable measure.")
-        com_rms = float(np.mean([np.std(t.com[int(5 * t.fs):]) for t in standing]) * 1e3)
-        pd_com = float(np.mean([np.std(t.com[int(5 * t.fs):]) for t in pd_runs if not t.terminated]) * 1e3)
-        size = ("millimetres, the order of healthy sway" if com_rms >= 1.0 else
-                "under a millimetre: the controller holds the body stiffer than people do")
-        lines += ["", f"The COM sways {com_rms:.2f} mm RMS (PD reference {pd_com:.2f} mm; the recorded person's "
-                      f"COM: 4.4 mm AP): {size}. The COP is where the model departs most from people: the motor "
-                      "noise is white at 100 Hz and the filter passes most of it, so the COP moves fast and at "
-                      "high frequency. Under the thesis settings (c = sqrt(40) N m, lambda = 0.83) even the "
-                      "hand-tuned PD controller has this problem (its column above), so it is the noise model "
-                      "before the learned controller that makes the sway unhuman. Making the default model "
-                      "human-like (noise, filter, delay) is the fitting problem, a separate piece of work.", ""]
+        n_raw = reference.ranges.get("ap_rms_mm")
+        n_table = reference.ranges.get("resultant_velocity_mm_s")
+        lines += ["", f"Percentiles are across subjects (n = {n_raw.n_subjects if n_raw else 0} with raw trials, "
+                      f"{n_table.n_subjects if n_table else 0} in the dataset's table), each subject the median of "
+                      "their trials; a verdict needs at least two subjects.", ""]
+        lines += ["## How human-like is it?", "", *human_likeness(out_of_range, pd_rows), ""]
+        com_rms, pd_com = _com_rms_mm(standing), _com_rms_mm(pd_runs)
+        com_line = f"The COM sways {com_rms:.2f} mm RMS (PD reference {pd_com:.2f} mm)"
+        if human_com is not None:
+            person = float(np.std(human_com.ap_mm))
+            com_line += (f"; the recorded person's COM ({human_com.name}, motion capture, another person than the "
+                         f"COP trace) sways {person:.2f} mm RMS AP; the model's is {com_rms / person:.2g} times that")
+        lines += [com_line + ".", ""]
     else:
         lines += ["**Every run fell**: no sway measures.", ""]
     captions = {
-        "sway": "Sway versus time: model COP and COM against a real person (same scale).",
-        "psd": "COP power spectral density against the reference group; model F50 and F80 marked.",
+        "sway": "Sway versus time: model COP and COM" + (f" against a real person ({md_text(human_label)}; same scale)."
+                                                         if human_label else "."),
+        "psd": f"COP power spectral density against {reference.group}; model F50 and F80 marked.",
         "torque_velocity": "Ankle torque and angular velocity versus time.",
         "learning": "Learning curves from the trainer's log.",
     }
     for name in ("sway", "psd", "torque_velocity", "learning"):
         if name in figures:
             lines += [f"## {captions[name]}", "", f"![{name}]({figures[name].name})", ""]
+    lines += ["## Model parameters", "", "Changed from the defaults in bold.", "", *model_table, ""]
     if (out / "animation.gif").exists():
         lines += ["## Animation", "", "10 s of run 1, lean and COP exaggerated 10x (sway is millimetres); red dot: "
                   "COP, triangle: COM projection, green arrow: applied torque.", "", "![animation](animation.gif)", ""]
-    lines += ["---", f"Reference data: {reference.citation}", ""]
-    (out / "report.md").write_text("\n".join(lines))
-    (out / "report.html").write_text(markdown_to_html(lines, out))
+    lines += ["---", "", f"Reference data: {md_text(reference.citation)}", ""]
+    text = "\n".join(lines)
+    (out / "report.md").write_text(text)
+    (out / "report.html").write_text(markdown_to_html(text, out, title=f"Sway report: {run.path.name}"))
     log(f"wrote {out / 'report.md'} and report.html ({time.perf_counter() - t_start:.1f} s)")
     return 0
 
 
-def markdown_to_html(lines: list[str], folder: pathlib.Path) -> str:
-    """The report's own small Markdown subset as one HTML page with the images embedded."""
-    body, table = [], []
+def human_likeness(out_of_range, pd_rows) -> list[str]:
+    """What the verdicts say, drawn from them alone: which measures are outside the range, and
+    for which of those the PD reference on the same model is outside too."""
+    if not out_of_range:
+        return ["Within the healthy range on every comparable measure."]
+    worst = ", ".join(f"{c.label} {fmt(c.model)} {c.unit} (people: {fmt(c.reference.p5)}-{fmt(c.reference.p95)})"
+                      for c in out_of_range)
+    out = [f"Outside the healthy range on {len(out_of_range)} of the comparable measures: {md_text(worst)}."]
+    both = [c.label for c in out_of_range if pd_rows.get(c.name) and pd_rows[c.name].within is False]
+    policy_only = [c.label for c in out_of_range if pd_rows.get(c.name) and pd_rows[c.name].within is True]
+    if both:
+        which = "every one of these" if len(both) == len(out_of_range) else md_text(", ".join(both))
+        out.append(f"The hand-tuned PD reference controller, on the same model parameters and noise, is outside the "
+                   f"range on {which} too: there the departure comes from the model (its parameters are listed "
+                   "below), whatever the controller; fitting them to people is a separate piece of work.")
+    if policy_only:
+        out.append(f"On {md_text(', '.join(policy_only))} the PD reference is within the range and the learned "
+                   "policy is not: there the learned controller is what departs.")
+    return [" ".join(out)]
 
-    def flush_table():
-        if table:
-            head, *rest = table
-            body.append("<table><tr>" + "".join(f"<th>{html.escape(c)}</th>" for c in head) + "</tr>")
-            for r in rest:
-                body.append("<tr>" + "".join(f"<td>{cell(c)}</td>" for c in r) + "</tr>")
-            body.append("</table>")
-            table.clear()
 
-    def cell(text):
-        text = html.escape(text)
-        while "**" in text:
-            text = text.replace("**", "<b>", 1).replace("**", "</b>", 1)
-        return text.replace("`", "")
+class _EmbedImages(Treeprocessor):
+    """Replaces every local <img src> with a data URI of the file, so the page stands alone."""
 
-    for line in lines:
-        if line.startswith("|"):
-            cells = [c.strip() for c in line.strip("|").split("|")]
-            if not all(set(c) <= {"-"} for c in cells):
-                table.append(cells)
-            continue
-        flush_table()
-        if line.startswith("# "):
-            body.append(f"<h1>{html.escape(line[2:])}</h1>")
-        elif line.startswith("## "):
-            body.append(f"<h2>{html.escape(line[3:])}</h2>")
-        elif line.startswith("!["):
-            name = line[line.index("(") + 1:-1]
-            mime = "image/gif" if name.endswith(".gif") else "image/png"
-            data = base64.b64encode((folder / name).read_bytes()).decode()
-            body.append(f'<img src="data:{mime};base64,{data}" style="max-width:100%">')
-        elif line.startswith("- "):
-            body.append(f"<li>{cell(line[2:])}</li>")
-        elif line == "---":
-            body.append("<hr>")
-        elif line:
-            body.append(f"<p>{cell(line)}</p>")
-    flush_table()
-    style = ("body{font-family:sans-serif;max-width:1000px;margin:2em auto;color:#222}"
+    def __init__(self, md, folder: pathlib.Path):
+        super().__init__(md)
+        self.folder = folder
+
+    def run(self, root):
+        for img in root.iter("img"):
+            src = img.get("src", "")
+            if src.startswith("data:") or "://" in src:
+                continue
+            mime = mimetypes.guess_type(src)[0] or "application/octet-stream"
+            data = base64.b64encode((self.folder / src).read_bytes()).decode("ascii")
+            img.set("src", f"data:{mime};base64,{data}")
+
+
+class _EmbedImagesExtension(Extension):
+    def __init__(self, folder: pathlib.Path):
+        super().__init__()
+        self.folder = folder
+
+    def extendMarkdown(self, md):
+        md.treeprocessors.register(_EmbedImages(md, self.folder), "embed_images", 15)  # after "inline" (20)
+
+
+def markdown_to_html(text: str, folder: pathlib.Path, *, title: str = "") -> str:
+    """Markdown (Python-Markdown with the tables extension) as one self-contained HTML page:
+    images referenced relative to `folder` are embedded as data URIs."""
+    body = markdown.markdown(text, extensions=["tables", _EmbedImagesExtension(pathlib.Path(folder))])
+    style = ("body{font-family:sans-serif;max-width:1000px;margin:2em auto;color:#222}img{max-width:100%}"
              "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:3px 8px;font-size:90%}")
-    return f"<!doctype html><html><head><meta charset='utf-8'><style>{style}</style></head><body>" + \
-        "\n".join(body) + "</body></html>\n"
+    return (f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title>"
+            f"<style>{style}</style></head><body>\n{body}\n</body></html>\n")
 
 
 if __name__ == "__main__":

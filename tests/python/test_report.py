@@ -1,21 +1,27 @@
 """The report end to end on a small run directory made here (no torch needed)."""
 
+import base64
 import json
+import re
+from html.parser import HTMLParser
 
 import numpy as np
 
 import pendulum_core as pc
 from pendulum_core import report
+from pendulum_core.data import load_com_trajectory, load_hbedb_metadata
+from pendulum_core.reference import MEASURES, builtin_reference, reference_ranges
 from pendulum_core.runs import evaluate_policy, load_run
 
 
-def make_run(tmp_path, gain=1.0):
-    """A run directory as ./build/train writes it, with a linear 'actor' close to the PD reference."""
-    p = pc.Params()
+def make_run(tmp_path, gain=1.0, name="run", **env):
+    """A run directory as ./build/train writes it, with a linear 'actor' close to the PD reference;
+    `env` sets model parameters in its config."""
+    p = pc.make_params(**env)
     pd = pc.pd_reference(p)
     weight = np.array([[-pd.kp, -pd.kd]]) / p.tau_max * gain
     actor = pc.Mlp([dict(weight=weight, bias=np.zeros(1), activation="identity")])
-    run = tmp_path / "run"
+    run = tmp_path / name
     run.mkdir()
     pc.save_mlp(str(run / "actor_last.txt"), actor)
     pc.save_mlp(str(run / "actor_best.txt"), actor)
@@ -47,6 +53,104 @@ def test_report_writes_figures_table_and_page(tmp_path, shared_data):
     assert "| AP RMS | mm |" in md and "within 5-95%?" in md and "Santos" in md
     html = (out / "report.html").read_text()
     assert html.count("data:image/png;base64,") == 4 and "data:image/gif;base64," in html
+    page = Page(html)
+    # the measures table: a header row and one row per measure, cells as written in report.md
+    measures = next(t for t in page.tables if t[0][:3] == ["measure", "unit", "model"])
+    assert len(measures) == 1 + len(MEASURES)
+    assert ["AP RMS", "mm"] == measures[1][:2] and measures[1][-1] in ("yes", "no")
+    # images: every one embedded, none left pointing at a file, each the bytes of the file written
+    assert set(page.images) == {"sway.png", "psd.png", "torque_velocity.png", "learning.png", "animation.gif"}
+    for alt, src in page.images.items():
+        mime, data = re.fullmatch(r"data:(image/\w+);base64,(.+)", src).groups()
+        assert mime == ("image/gif" if alt.endswith(".gif") else "image/png")
+        assert base64.b64decode(data) == (out / alt).read_bytes(), alt
+    # the parameters table: every field the core has, by name
+    params = next(t for t in page.tables if t[0] == ["parameter", "value", "default", "description"])
+    assert [r[0] for r in params[1:]] == pc.param_names()
+    # the recorded person's COM is measured, not quoted
+    person = np.std(load_com_trajectory(shared_data / "com" / "postureData.txt.gz").ap_mm)
+    assert f"sways {person:.2f} mm RMS AP" in md
+
+
+class Page(HTMLParser):
+    """Tables (lists of rows of cell text) and images (alt -> src, alt named after the file) of a page."""
+
+    def __init__(self, html):
+        super().__init__()
+        self.tables, self.images, self._cell = [], {}, None
+        self.feed(html)
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        if tag == "table":
+            self.tables.append([])
+        elif tag == "tr":
+            self.tables[-1].append([])
+        elif tag in ("td", "th"):
+            self._cell = ""
+        elif tag == "img":
+            name = {"animation": "animation.gif"}.get(a["alt"], a["alt"] + ".png")
+            self.images[name] = a["src"]
+
+    def handle_endtag(self, tag):
+        if tag in ("td", "th"):
+            self.tables[-1][-1].append(self._cell.strip())
+            self._cell = None
+
+    def handle_data(self, data):
+        if self._cell is not None:
+            self._cell += data
+
+
+def test_report_describes_the_runs_own_model(tmp_path):
+    run = make_run(tmp_path, filter_factor=0.35)
+    assert report.main([str(run), "--seeds", "1", "--seconds", "20"]) == 0
+    md = (run / "report" / "report.md").read_text()
+    desc = dict(pc._core.param_fields())["filter_factor"]
+    assert f"`filter_factor` = 0.35 (default 0.83: {report.md_text(desc)})" in md
+    assert "| `filter_factor` | **0.35** | 0.83 |" in md
+    assert "1 of " in md and "thesis" not in md.lower() and "sqrt(40)" not in md
+    default = make_run(tmp_path, name="default")
+    assert report.main([str(default), "--seeds", "1", "--seconds", "20"]) == 0
+    md = (default / "report" / "report.md").read_text()
+    assert "parameters at their defaults" in md and "thesis" not in md.lower() and "**" not in md.split(
+        "## Model parameters")[1].split("##")[0]
+
+
+def test_report_for_another_group_uses_it_throughout(tmp_path, shared_data):
+    run = make_run(tmp_path)
+    out = tmp_path / "out"
+    assert report.main([str(run), "--data", str(shared_data), "--out", str(out), "--seeds", "1", "--seconds", "20",
+                        "--age-group", "Old", "--vision", "Closed"]) == 0
+    md = (out / "report.md").read_text()
+    assert "old adults, eyes closed, firm surface" in md and "young" not in md.lower()
+    r = reference_ranges(shared_data, "Old", "Closed").ranges["resultant_velocity_mm_s"]
+    row = next(line for line in md.splitlines() if line.startswith("| resultant mean velocity"))
+    assert [c.strip() for c in row.strip("|").split("|")][4:7] == [report.fmt(r.p5), report.fmt(r.p50),
+                                                                   report.fmt(r.p95)]
+    # the real trace shown is a trial of that group
+    name = re.search(r"against a real person \(HBEDB (BDS\d+), subject (\d+)", md).group(1)
+    table = load_hbedb_metadata(shared_data / "hbedb" / "trials.csv")
+    row = table.row(name)
+    assert (row["age_group"], row["vision"], row["surface"]) == ("Old", "Closed", "Firm")
+
+
+def test_report_for_another_group_from_the_builtin_table(tmp_path):
+    run = make_run(tmp_path)
+    assert report.main([str(run), "--seeds", "1", "--seconds", "20", "--age-group", "Old", "--vision", "Closed"]) == 0
+    md = (run / "report" / "report.md").read_text()
+    ref = builtin_reference("Old", "Closed")
+    row = next(line for line in md.splitlines() if line.startswith("| resultant mean velocity"))
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    r = ref.ranges["resultant_velocity_mm_s"]
+    assert cells[4:7] == [report.fmt(r.p5), report.fmt(r.p50), report.fmt(r.p95)]
+    assert "old adults, eyes closed" in md and "young" not in md.lower()
+
+
+def test_report_refuses_a_group_the_builtin_table_lacks(tmp_path, capsys):
+    run = make_run(tmp_path)
+    assert report.main([str(run), "--surface", "Foam"]) == 2
+    assert "no built-in reference" in capsys.readouterr().err
 
 
 def test_report_without_data_uses_the_builtin_table(tmp_path):
