@@ -9,8 +9,9 @@ import sys
 import numpy as np
 
 from .params import params_from_dict
+from .reference import builtin_reference
 from .simulation import pd_reference, simulate
-from .sway import sway_measures
+from .sway import MODEL_T_SKIP_S, sway_measures
 
 
 def _overrides(pairs: list[str]) -> dict:
@@ -50,7 +51,12 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         print("  ".join(f"{v:12.3f}" for v in r))
     if rows:
         print("  ".join(f"{v:12.3f}" for v in np.mean(rows, axis=0)) + "   (mean)")
-    print("\nYoung adults, eyes open (Santos & Duarte 2016): COP AP RMS 3-6 mm, speed 5-14 mm/s, AP F50 ~0.15 Hz.")
+    ref = builtin_reference()
+    r = ref.ranges
+    print(f"\n{ref.group[0].upper() + ref.group[1:]}, p5-p95 (Santos & Duarte 2016, built-in table): "
+          f"COP AP RMS {r['ap_rms_mm'].p5:.1f}-{r['ap_rms_mm'].p95:.1f} mm, resultant speed "
+          f"{r['resultant_velocity_mm_s'].p5:.1f}-{r['resultant_velocity_mm_s'].p95:.1f} mm/s, "
+          f"AP F50 {r['ap_f50_hz'].p5:.2f}-{r['ap_f50_hz'].p95:.2f} Hz.")
     return 0
 
 
@@ -60,7 +66,8 @@ def main(argv: list[str] | None = None) -> int:
     s = sub.add_parser("simulate", help="closed-loop runs of the PD reference controller, with sway figures")
     s.add_argument("--duration", type=float, default=60.0, help="seconds per run (default 60)")
     s.add_argument("--seeds", type=int, default=5, help="number of runs, seeds 0..n-1 (default 5)")
-    s.add_argument("--t-skip", type=float, default=5.0, help="initial transient to discard, s (default 5)")
+    s.add_argument("--t-skip", type=float, default=MODEL_T_SKIP_S,
+                   help=f"initial transient to discard, s (default {MODEL_T_SKIP_S:g})")
     s.add_argument("--raw", action="store_true", help="measure COP without the 10 Hz low-pass")
     s.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a model parameter")
     s.set_defaults(func=cmd_simulate)

@@ -77,3 +77,12 @@ def test_sway_measures_skip_and_filter_options():
         sway.axis_measures(np.array([0.0, 1.0, np.nan, 2.0, 3.0]), FS)
     with pytest.raises(ValueError, match="fs"):
         sway.axis_measures(x, 0.0)
+
+
+def test_one_transient_constant_for_the_model():
+    import inspect
+
+    from pendulum_core import plots, reference
+
+    for f in (reference.model_sway, plots.sway_traces, plots.torque_and_velocity):
+        assert inspect.signature(f).parameters["t_skip_s"].default is sway.MODEL_T_SKIP_S, f.__name__
