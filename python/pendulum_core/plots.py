@@ -74,7 +74,7 @@ def psd_against_reference(model: Spectrum, reference: ReferenceTable, *, pd: Spe
     ax.plot(model.f_hz[keep], model.psd_mm2_hz[keep], color=MODEL, lw=1.5, label="model COP")
     if pd is not None:
         k = (pd.f_hz > 0) & at_or_below(pd.f_hz, f_max_hz)
-        ax.plot(pd.f_hz[k], pd.psd_mm2_hz[k], color=PD, lw=1.0, ls="--", label="PD reference controller")
+        ax.plot(pd.f_hz[k], pd.psd_mm2_hz[k], color=PD, lw=1.0, ls="--", label="classical controller")
     m = spectral_measures(model, f_max_hz)
     for f, name in ((m.f50_hz, "F50"), (m.f80_hz, "F80")):
         ax.axvline(f, color=MODEL, ls=":", lw=1)
@@ -124,8 +124,8 @@ def learning_curves(episodes: list[dict], evals: list[dict], reference: dict | N
         axes[1].plot(steps, [e["survival"] for e in evals], "o-", color=MODEL)
         axes[2].plot(steps, [e["mean_cost"] for e in evals], "o-", color=MODEL, label="policy")
     if reference:
-        axes[2].axhline(reference["mean_cost"], color=PD, ls="--", label="PD reference")
-        axes[2].axhline(3 * reference["mean_cost"], color=PD, ls=":", label="3x PD")
+        axes[2].axhline(reference["mean_cost"], color=PD, ls="--", label="classical reference")
+        axes[2].axhline(3 * reference["mean_cost"], color=PD, ls=":", label="3x classical")
     axes[1].set_ylim(-0.05, 1.05)
     axes[1].set_title("evaluation: survival fraction")
     axes[2].set_yscale("log")

@@ -27,7 +27,7 @@ from .data import DataError, hbedb_trial_files, load_com_trajectory, load_hbedb_
 from .reference import builtin_reference, compare, model_sway, reference_ranges
 from .render import render_frame
 from .runs import load_run
-from .simulation import pd_reference, simulate
+from .simulation import simulate
 from .sway import MODEL_T_SKIP_S
 
 AGE_GROUPS, VISIONS, SURFACES = ("Young", "Old"), ("Open", "Closed"), ("Firm", "Foam")
@@ -164,10 +164,14 @@ def main(argv: list[str] | None = None) -> int:
     p = run.params
     lowpass_hz = None if args.raw else 10.0
 
-    log(f"simulating {args.seeds} x {args.seconds:g} s of {run.path.name} (actor_{args.actor}) and the PD reference")
+    classical = run.reference_controller
+    mgl = p.mass * p.gravity * p.length
+    classical_name = (f"classical controller (kp {classical.kp / mgl:.3g} m g l, kd {classical.kd / mgl:.3g} m g l s"
+                      + (f", ki {classical.ki / mgl:.3g} m g l/s" if classical.ki else "") + ")")
+    log(f"simulating {args.seeds} x {args.seconds:g} s of {run.path.name} (actor_{args.actor}) and the {classical_name}")
     seeds = [2000 + i for i in range(args.seeds)]
     model_runs = [simulate(p, policy=run.actor, duration=args.seconds, seed=s) for s in seeds]
-    pd_runs = [simulate(p, policy=pd_reference(p), duration=args.seconds, seed=s) for s in seeds]
+    pd_runs = [simulate(p, policy=classical, duration=args.seconds, seed=s) for s in seeds]
     standing = [t for t in model_runs if not t.terminated]
     falls = len(model_runs) - len(standing)
     cost = float(np.mean(np.concatenate([-t.reward for t in model_runs])))
@@ -211,12 +215,12 @@ def main(argv: list[str] | None = None) -> int:
              "",
              model_summary, "",
              f"- Survival: {len(standing)}/{len(model_runs)} runs stood for the whole {args.seconds:g} s.",
-             f"- Mean cost per step: {cost:.3g} ({cost / pd_cost:.2f}x the PD reference under the same noise).",
+             f"- Mean cost per step: {cost:.3g} ({cost / pd_cost:.2f}x the {classical_name} under the same model and noise).",
              f"- Reference group: {md_text(ref_note)}", ""]
     if rows:
         lines += ["## Measures against healthy people", "",
                   f"Reference group: {reference.group}.", "",
-                  "| measure | unit | model | PD reference | p5 | p50 | p95 | within 5-95%? |",
+                  "| measure | unit | learned controller | classical controller | p5 | p50 | p95 | within 5-95%? |",
                   "|---|---|---|---|---|---|---|---|"]
         for c in rows:
             r = c.reference
@@ -233,7 +237,7 @@ def main(argv: list[str] | None = None) -> int:
                       "their trials; a verdict needs at least two subjects.", ""]
         lines += ["## How human-like is it?", "", *human_likeness(out_of_range, pd_rows), ""]
         com_rms, pd_com = _com_rms_mm(standing), _com_rms_mm(pd_runs)
-        com_line = f"The COM sways {com_rms:.2f} mm RMS (PD reference {pd_com:.2f} mm)"
+        com_line = f"The COM sways {com_rms:.2f} mm RMS (classical controller {pd_com:.2f} mm)"
         if human_com is not None:
             person = float(np.std(human_com.ap_mm))
             com_line += (f"; the recorded person's COM ({human_com.name}, motion capture, another person than the "
@@ -265,7 +269,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def human_likeness(out_of_range, pd_rows) -> list[str]:
     """What the verdicts say, drawn from them alone: which measures are outside the range, and
-    for which of those the PD reference on the same model is outside too."""
+    for which of those the classical controller on the same model is outside too."""
     if not out_of_range:
         return ["Within the healthy range on every comparable measure."]
     worst = ", ".join(f"{c.label} {fmt(c.model)} {c.unit} (people: {fmt(c.reference.p5)}-{fmt(c.reference.p95)})"
@@ -275,11 +279,11 @@ def human_likeness(out_of_range, pd_rows) -> list[str]:
     policy_only = [c.label for c in out_of_range if pd_rows.get(c.name) and pd_rows[c.name].within is True]
     if both:
         which = "every one of these" if len(both) == len(out_of_range) else md_text(", ".join(both))
-        out.append(f"The hand-tuned PD reference controller, on the same model parameters and noise, is outside the "
+        out.append(f"The classical controller, on the same model parameters and noise, is outside the "
                    f"range on {which} too: there the departure comes from the model (its parameters are listed "
                    "below), whatever the controller; fitting them to people is a separate piece of work.")
     if policy_only:
-        out.append(f"On {md_text(', '.join(policy_only))} the PD reference is within the range and the learned "
+        out.append(f"On {md_text(', '.join(policy_only))} the classical controller is within the range and the learned "
                    "policy is not: there the learned controller is what departs.")
     return [" ".join(out)]
 

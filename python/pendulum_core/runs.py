@@ -11,8 +11,8 @@ import numpy as np
 
 from . import _core
 from .params import params_from_dict
-from .simulation import Trajectory, pd_reference, simulate
-from .sway import sway_measures
+from .simulation import PD_REFERENCE_GAINS, ClassicalController, Trajectory, pd_reference, simulate
+from .sway import MODEL_T_SKIP_S, sway_measures
 
 
 @dataclass(frozen=True)
@@ -25,7 +25,21 @@ class Run:
     actor: _core.Mlp
     episodes: list[dict] = field(repr=False)
     evals: list[dict] = field(repr=False)
-    reference: dict | None = None  # the PD reference evaluation the trainer logged
+    reference: dict | None = None  # the classical reference's evaluation the trainer logged
+
+    @property
+    def reference_controller(self) -> ClassicalController:
+        """The classical controller the trainer compared against (train.reference_kp, _kd, _ki in
+        units of m g l; the PD reference of the thesis model where the config has none)."""
+        return reference_controller(self.config, self.params)
+
+
+def reference_controller(config: dict, params: _core.Params) -> ClassicalController:
+    """The classical reference of a trainer config: gains train.reference_kp (m g l/rad),
+    reference_kd (m g l s/rad) and reference_ki (m g l/(rad s))."""
+    train = config.get("train", {})
+    kp, kd = (train.get(f"reference_{k}", d) for k, d in zip(("kp", "kd"), PD_REFERENCE_GAINS))
+    return ClassicalController.relative(params, kp, kd, train.get("reference_ki", 0.0))
 
 
 def load_run(run_dir, actor: str = "last") -> Run:
@@ -64,7 +78,7 @@ def load_run(run_dir, actor: str = "last") -> Run:
 
 @dataclass(frozen=True)
 class PolicyEvaluation:
-    """Closed-loop runs of a policy and of the PD reference under the same seeds (noise)."""
+    """Closed-loop runs of a policy and of a classical reference under the same seeds (noise)."""
 
     seeds: np.ndarray  # (k,)
     survived: np.ndarray  # (k,) bool
@@ -76,17 +90,20 @@ class PolicyEvaluation:
     trajectories: list[Trajectory] = field(repr=False)
 
 
-def evaluate_policy(params: _core.Params, policy, *, seeds=range(5), duration: float = 60.0) -> PolicyEvaluation:
-    """Simulate `policy` (Mlp or ClassicalController) and the PD reference for each seed."""
+def evaluate_policy(params: _core.Params, policy, *, seeds=range(5), duration: float = 60.0,
+                    reference: ClassicalController | None = None) -> PolicyEvaluation:
+    """Simulate `policy` (Mlp or ClassicalController) and the reference (default: the PD
+    reference) for each seed."""
     seeds = np.asarray(list(seeds))
+    reference = pd_reference(params) if reference is None else reference
     trajs = [simulate(params, policy=policy, duration=duration, seed=int(s)) for s in seeds]
-    pds = [simulate(params, policy=pd_reference(params), duration=duration, seed=int(s)) for s in seeds]
+    pds = [simulate(params, policy=reference, duration=duration, seed=int(s)) for s in seeds]
     cost = float(np.mean(np.concatenate([-t.reward for t in trajs])))
     pd_cost = float(np.mean(np.concatenate([-t.reward for t in pds])))
     alive = [t for t in trajs if not t.terminated]
-    f50 = [sway_measures(t.cop * 1e3, t.fs, t_skip_s=5, lowpass_hz=None, f_max_hz=t.fs / 2).spectral.f50_hz
+    f50 = [sway_measures(t.cop * 1e3, t.fs, t_skip_s=MODEL_T_SKIP_S, lowpass_hz=None, f_max_hz=t.fs / 2).spectral.f50_hz
            for t in alive]
-    rms = [sway_measures(t.cop * 1e3, t.fs, t_skip_s=5).time.rms_mm for t in alive]
+    rms = [sway_measures(t.cop * 1e3, t.fs, t_skip_s=MODEL_T_SKIP_S).time.rms_mm for t in alive]
     return PolicyEvaluation(
         seeds=seeds,
         survived=np.array([not t.terminated for t in trajs]),

@@ -55,7 +55,7 @@ def test_report_writes_figures_table_and_page(tmp_path, shared_data):
     assert html.count("data:image/png;base64,") == 4 and "data:image/gif;base64," in html
     page = Page(html)
     # the measures table: a header row and one row per measure, cells as written in report.md
-    measures = next(t for t in page.tables if t[0][:3] == ["measure", "unit", "model"])
+    measures = next(t for t in page.tables if t[0][:4] == ["measure", "unit", "learned controller", "classical controller"])
     assert len(measures) == 1 + len(MEASURES)
     assert ["AP RMS", "mm"] == measures[1][:2] and measures[1][-1] in ("yes", "no")
     # images: every one embedded, none left pointing at a file, each the bytes of the file written
