@@ -36,7 +36,7 @@ set(PENDULUM_TORCH_RPATH "${TORCH_PACKAGE_DIR}/lib")
 file(GLOB _nvidia_libs LIST_DIRECTORIES true "${TORCH_PACKAGE_DIR}/../nvidia/*/lib")
 list(APPEND PENDULUM_TORCH_RPATH ${_nvidia_libs})
 
-add_library(trainer_torch STATIC agent.cpp backprop.cpp trainer.cpp)
+add_library(trainer_torch STATIC mlp_net.cpp fused_adam.cpp agent.cpp backprop.cpp trainer.cpp)
 target_include_directories(trainer_torch PUBLIC ${TORCH_INCLUDE_DIRS})
 target_link_libraries(trainer_torch PUBLIC trainer_config torch_cpu c10 ${CMAKE_DL_LIBS})
 target_compile_features(trainer_torch PUBLIC cxx_std_20)

@@ -1,5 +1,6 @@
 // DDPG and TD3 agents on libtorch (thesis sections 2.7, 3.1-3.4; Lillicrap et al. 2016;
-// Fujimoto et al. 2018): actor and critic MLPs, target networks with soft updates, Adam.
+// Fujimoto et al. 2018): actor and critic networks (mlp_net.hpp), target networks with soft
+// updates, Adam (fused_adam.hpp).
 // This header includes torch: keep it out of files that do not need it.
 #pragma once
 
@@ -10,52 +11,13 @@
 
 #include "backprop.hpp"
 #include "config.hpp"
+#include "fused_adam.hpp"
+#include "mlp_net.hpp"
 #include "pendulum/learning/mlp.hpp"
 #include "pendulum/learning/replay_buffer.hpp"
 #include "pendulum/rng.hpp"
 
 namespace trainer {
-
-// Linear -> [LayerNorm | BatchNorm] -> activation per hidden layer; Linear [-> tanh] out.
-// Inputs are multiplied by the fixed buffer input_scale first.
-class MlpNetImpl : public torch::nn::Module {
- public:
-  MlpNetImpl(int in, const std::vector<int>& hidden, int out, const std::string& activation,
-             const std::string& normalization, bool tanh_output, torch::Tensor input_scale, bool odd = false);
-  torch::Tensor forward(torch::Tensor x);
-
-  // The same function as a core MLP (eval-mode batch norm folded into the affine maps).
-  pendulum::Mlp to_core() const;
-
-  std::vector<torch::nn::Linear> linears;
-  std::vector<torch::nn::LayerNorm> layer_norms;
-  std::vector<torch::nn::BatchNorm1d> batch_norms;
-  torch::Tensor input_scale;
-  pendulum::Activation activation;
-  bool tanh_output;
-  bool odd;  // forward(x) = (f(x) - f(-x)) / 2
-
- private:
-  torch::Tensor body(torch::Tensor x);
-};
-TORCH_MODULE(MlpNet);
-
-// Adam (Kingma & Ba 2015) with L2 weight decay, one fused multi-tensor kernel per step
-// (at::_fused_adam_, as torch.optim.Adam(fused=True)): the per-parameter op chain of
-// torch::optim::Adam costs more than the arithmetic for networks this small.
-class FusedAdam {
- public:
-  FusedAdam(std::vector<torch::Tensor> params, double lr, double weight_decay);
-  void step(const std::vector<torch::Tensor>& grads);  // one gradient per parameter, in order
-  void set_lr_factor(double f) { lr_factor_ = f; }  // multiplies the base learning rate
-  void save(torch::serialize::OutputArchive& archive) const;
-  void load(torch::serialize::InputArchive& archive);
-
- private:
-  std::vector<torch::Tensor> params_, exp_avgs_, exp_avg_sqs_, steps_;
-  double lr_, weight_decay_;
-  double lr_factor_ = 1.0;
-};
 
 struct UpdateStats {
   double critic_loss = 0.0;

@@ -1,6 +1,6 @@
 #include "backprop.hpp"
 
-#include "agent.hpp"
+#include "mlp_net.hpp"
 
 #include <dlfcn.h>
 

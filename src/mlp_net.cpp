@@ -1,0 +1,101 @@
+#include "mlp_net.hpp"
+
+namespace trainer {
+namespace {
+
+torch::Tensor activate(pendulum::Activation a, const torch::Tensor& x) {
+  switch (a) {
+    case pendulum::Activation::relu: return torch::relu(x);
+    case pendulum::Activation::tanh: return torch::tanh(x);
+    case pendulum::Activation::elu: return torch::elu(x);
+    case pendulum::Activation::leaky_relu: return torch::leaky_relu(x, 0.01);
+    default: return x;
+  }
+}
+
+// Parameters are contiguous float32 on the CPU: read them in place, without torch ops
+// (the actor is exported after every actor update, for acting).
+Eigen::MatrixXd to_matrix(const torch::Tensor& t) {
+  TORCH_CHECK(t.is_contiguous() && t.scalar_type() == torch::kFloat && t.dim() == 2, "expected a float matrix");
+  return Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+             t.data_ptr<float>(), t.size(0), t.size(1))
+      .cast<double>();
+}
+
+Eigen::VectorXd to_vector(const torch::Tensor& t) {
+  TORCH_CHECK(t.is_contiguous() && t.scalar_type() == torch::kFloat, "expected a float vector");
+  return Eigen::Map<const Eigen::VectorXf>(t.data_ptr<float>(), t.numel()).cast<double>();
+}
+
+}  // namespace
+
+MlpNetImpl::MlpNetImpl(int in, const std::vector<int>& hidden, int out, const std::string& act,
+                       const std::string& normalization, bool tanh_out, torch::Tensor scale, bool odd_)
+    : activation(pendulum::activation_from_name(act)), tanh_output(tanh_out), odd(odd_) {
+  input_scale = register_buffer("input_scale", scale.to(torch::kFloat).reshape({in}).clone());
+  int width = in;
+  for (std::size_t j = 0; j < hidden.size(); ++j) {
+    linears.push_back(register_module("linear" + std::to_string(j), torch::nn::Linear(width, hidden[j])));
+    if (normalization == "layer") {
+      layer_norms.push_back(register_module(
+          "layer_norm" + std::to_string(j), torch::nn::LayerNorm(torch::nn::LayerNormOptions({hidden[j]}))));
+    } else if (normalization == "batch") {
+      batch_norms.push_back(
+          register_module("batch_norm" + std::to_string(j), torch::nn::BatchNorm1d(hidden[j])));
+    }
+    width = hidden[j];
+  }
+  linears.push_back(register_module("linear" + std::to_string(hidden.size()), torch::nn::Linear(width, out)));
+  // Small final layer (Lillicrap et al. 2016, section 7): initial outputs near zero.
+  torch::NoGradGuard no_grad;
+  linears.back()->weight.uniform_(-3e-3, 3e-3);
+  linears.back()->bias.uniform_(-3e-3, 3e-3);
+}
+
+torch::Tensor MlpNetImpl::forward(torch::Tensor x) {
+  x = x * input_scale;
+  if (!odd) return body(x);
+  // One pass over [x; -x], so batch norm sees both halves as one batch.
+  const auto n = x.size(0);
+  const auto y = body(torch::cat({x, -x}, 0));
+  return 0.5 * (y.slice(0, 0, n) - y.slice(0, n));
+}
+
+torch::Tensor MlpNetImpl::body(torch::Tensor x) {
+  const std::size_t hidden = linears.size() - 1;
+  for (std::size_t j = 0; j < hidden; ++j) {
+    x = linears[j]->forward(x);
+    if (!layer_norms.empty()) x = layer_norms[j]->forward(x);
+    if (!batch_norms.empty()) x = batch_norms[j]->forward(x);
+    x = activate(activation, x);
+  }
+  x = linears.back()->forward(x);
+  return tanh_output ? torch::tanh(x) : x;
+}
+
+pendulum::Mlp MlpNetImpl::to_core() const {
+  std::vector<pendulum::DenseLayer> layers;
+  for (std::size_t j = 0; j < linears.size(); ++j) {
+    pendulum::DenseLayer L;
+    L.weight = to_matrix(linears[j]->weight);
+    L.bias = to_vector(linears[j]->bias);
+    const bool last = j + 1 == linears.size();
+    L.activation = last ? (tanh_output ? pendulum::Activation::tanh : pendulum::Activation::identity) : activation;
+    if (!last && !layer_norms.empty()) {
+      L.norm_gain = to_vector(layer_norms[j]->weight);
+      L.norm_bias = to_vector(layer_norms[j]->bias);
+      L.norm_eps = layer_norms[j]->options.eps();
+    }
+    if (!last && !batch_norms.empty()) {  // eval-mode batch norm is affine: fold it in
+      const auto& bn = batch_norms[j];
+      const Eigen::VectorXd a = to_vector(bn->weight).array() /
+                                (to_vector(bn->running_var).array() + bn->options.eps()).sqrt();
+      L.weight = a.asDiagonal() * L.weight;
+      L.bias = (a.array() * (L.bias - to_vector(bn->running_mean)).array()).matrix() + to_vector(bn->bias);
+    }
+    layers.push_back(std::move(L));
+  }
+  return pendulum::Mlp(std::move(layers), {}, to_vector(input_scale), {}, odd);
+}
+
+}  // namespace trainer

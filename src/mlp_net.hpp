@@ -1,0 +1,38 @@
+// The actor and critic networks on libtorch: an MLP that exports itself as a core MLP.
+// This header includes torch: keep it out of files that do not need it.
+#pragma once
+
+#include <torch/torch.h>
+
+#include <string>
+#include <vector>
+
+#include "pendulum/learning/mlp.hpp"
+
+namespace trainer {
+
+// Linear -> [LayerNorm | BatchNorm] -> activation per hidden layer; Linear [-> tanh] out.
+// Inputs are multiplied by the fixed buffer input_scale first.
+class MlpNetImpl : public torch::nn::Module {
+ public:
+  MlpNetImpl(int in, const std::vector<int>& hidden, int out, const std::string& activation,
+             const std::string& normalization, bool tanh_output, torch::Tensor input_scale, bool odd = false);
+  torch::Tensor forward(torch::Tensor x);
+
+  // The same function as a core MLP (eval-mode batch norm folded into the affine maps).
+  pendulum::Mlp to_core() const;
+
+  std::vector<torch::nn::Linear> linears;
+  std::vector<torch::nn::LayerNorm> layer_norms;
+  std::vector<torch::nn::BatchNorm1d> batch_norms;
+  torch::Tensor input_scale;
+  pendulum::Activation activation;
+  bool tanh_output;
+  bool odd;  // forward(x) = (f(x) - f(-x)) / 2
+
+ private:
+  torch::Tensor body(torch::Tensor x);
+};
+TORCH_MODULE(MlpNet);
+
+}  // namespace trainer
