@@ -1,8 +1,9 @@
 # The DDPG/TD3 trainer on libtorch from the venv's pip torch wheel.
 find_package(nlohmann_json 3 REQUIRED)
 
-# Config parsing has no torch in it: a library of its own, tested without libtorch.
-add_library(trainer_config STATIC config.cpp)
+# Config parsing and the run directory's plain files have no torch in them: a library of their
+# own, tested without libtorch.
+add_library(trainer_config STATIC config.cpp atomic_file.cpp)
 target_include_directories(trainer_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(trainer_config PUBLIC pendulum nlohmann_json::nlohmann_json)
 
@@ -36,7 +37,8 @@ set(PENDULUM_TORCH_RPATH "${TORCH_PACKAGE_DIR}/lib")
 file(GLOB _nvidia_libs LIST_DIRECTORIES true "${TORCH_PACKAGE_DIR}/../nvidia/*/lib")
 list(APPEND PENDULUM_TORCH_RPATH ${_nvidia_libs})
 
-add_library(trainer_torch STATIC mlp_net.cpp fused_adam.cpp agent.cpp backprop.cpp trainer.cpp)
+add_library(trainer_torch STATIC mlp_net.cpp fused_adam.cpp agent.cpp backprop.cpp evaluation.cpp checkpoint.cpp
+            trainer.cpp)
 target_include_directories(trainer_torch PUBLIC ${TORCH_INCLUDE_DIRS})
 target_link_libraries(trainer_torch PUBLIC trainer_config torch_cpu c10 ${CMAKE_DL_LIBS})
 target_compile_features(trainer_torch PUBLIC cxx_std_20)

@@ -63,8 +63,23 @@ class Agent {
   void set_backprop(Backprop how);  // hand_derived throws where it does not apply
 
   std::int64_t updates() const { return updates_; }
-  void save(torch::serialize::OutputArchive& archive) const;
-  void load(torch::serialize::InputArchive& archive);
+
+  // The networks, target networks, optimizer state and update count, for checkpoints
+  // (checkpoint.hpp).
+  template <class Visitor>
+  void visit(Visitor& v) {
+    v("actor", *actor_);
+    v("actor_target", *actor_target_);
+    v("critic1", *critic1_);
+    v("critic1_target", *critic1_target_);
+    if (td3_) {
+      v("critic2", *critic2_);
+      v("critic2_target", *critic2_target_);
+    }
+    actor_opt_->visit(v, "actor_opt");
+    critic_opt_->visit(v, "critic_opt");
+    v("updates", updates_);
+  }
 
  private:
   torch::Tensor critic_value(MlpNet& critic, const torch::Tensor& obs, const torch::Tensor& action);

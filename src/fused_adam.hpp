@@ -4,6 +4,7 @@
 
 #include <torch/torch.h>
 
+#include <string>
 #include <vector>
 
 namespace trainer {
@@ -15,8 +16,17 @@ class FusedAdam {
   FusedAdam(std::vector<torch::Tensor> params, double lr, double weight_decay);
   void step(const std::vector<torch::Tensor>& grads);  // one gradient per parameter, in order
   void set_lr_factor(double f) { lr_factor_ = f; }  // multiplies the base learning rate
-  void save(torch::serialize::OutputArchive& archive) const;
-  void load(torch::serialize::InputArchive& archive);
+
+  // The moments and step counts, for checkpoints (checkpoint.hpp).
+  template <class Visitor>
+  void visit(Visitor& v, const std::string& prefix) {
+    for (std::size_t i = 0; i < params_.size(); ++i) {
+      const std::string n = std::to_string(i);
+      v(prefix + "_exp_avg" + n, exp_avgs_[i]);
+      v(prefix + "_exp_avg_sq" + n, exp_avg_sqs_[i]);
+      v(prefix + "_step" + n, steps_[i]);
+    }
+  }
 
  private:
   std::vector<torch::Tensor> params_, exp_avgs_, exp_avg_sqs_, steps_;

@@ -4,12 +4,11 @@
 #include <malloc.h>
 
 #include <filesystem>
-#include <fstream>
 #include <iostream>
-#include <sstream>
 #include <string>
 #include <vector>
 
+#include "atomic_file.hpp"
 #include "config.hpp"
 #include "trainer.hpp"
 
@@ -104,9 +103,7 @@ int main(int argc, char** argv) {
         fs::remove_all(dir);
       }
       fs::create_directories(dir);
-      const fs::path tmp = dir / "config.json.tmp";
-      std::ofstream(tmp) << trainer::config_to_json(config);
-      fs::rename(tmp, dir / "config.json");
+      trainer::write_atomically(dir / "config.json", trainer::config_to_json(config));
     }
   } catch (const trainer::ConfigError& e) {
     std::cerr << "error: " << e.what() << "\n";

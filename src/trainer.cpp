@@ -6,21 +6,21 @@
 #include <chrono>
 #include <cmath>
 #include <csignal>
-#include <cstring>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
-#include <sstream>
+#include <span>
 
 #include "agent.hpp"
+#include "atomic_file.hpp"
+#include "checkpoint.hpp"
+#include "evaluation.hpp"
 #include "pendulum/environment.hpp"
 #include "pendulum/learning/mlp_file.hpp"
 #include "pendulum/learning/n_step.hpp"
-#include "pendulum/policy.hpp"
 #include "pendulum/learning/prioritized_replay_buffer.hpp"
-#include "pendulum/simulate.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::ordered_json;
@@ -35,16 +35,6 @@ double peak_rss_mb() {
   rusage u{};
   getrusage(RUSAGE_SELF, &u);
   return u.ru_maxrss / 1024.0;
-}
-
-void write_atomically(const fs::path& path, const std::string& text) {
-  const fs::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream os(tmp);
-    os << text;
-    if (!os) throw std::runtime_error("cannot write " + tmp.string());
-  }
-  fs::rename(tmp, path);
 }
 
 // JSON-lines file whose length at each checkpoint is recorded, so a resumed run can cut
@@ -77,54 +67,6 @@ double round_sig(double x) {  // log numbers with 10 significant digits
   return std::strtod(buf, nullptr);
 }
 
-torch::Tensor snapshot_tensor(const pendulum::Rng& rng) {
-  const auto s = rng.snapshot();
-  std::vector<std::int64_t> words(s.words.begin(), s.words.end());
-  std::int64_t spare_bits;
-  std::memcpy(&spare_bits, &s.spare, sizeof spare_bits);
-  words.push_back(s.has_spare);
-  words.push_back(spare_bits);
-  return torch::tensor(words, torch::kLong);
-}
-
-void restore_rng(pendulum::Rng& rng, const torch::Tensor& t) {
-  const auto w = t.contiguous();
-  const auto* p = w.data_ptr<std::int64_t>();
-  pendulum::Rng::Snapshot s{};
-  for (int i = 0; i < 4; ++i) s.words[i] = static_cast<std::uint64_t>(p[i]);
-  s.has_spare = p[4] != 0;
-  std::memcpy(&s.spare, &p[5], sizeof s.spare);
-  rng.restore(s);
-}
-
-// A view of the vector, no copy: the archive serializes it before the vector changes.
-torch::Tensor float_tensor(const std::vector<float>& v) {
-  return torch::from_blob(const_cast<float*>(v.data()), {static_cast<std::int64_t>(v.size())}, torch::kFloat);
-}
-// A fresh tensor for every read: the archive cannot read into one that holds loaded storage.
-torch::Tensor read_tensor(torch::serialize::InputArchive& ar, const std::string& key) {
-  torch::Tensor t;
-  ar.read(key, t);
-  return t;
-}
-
-void read_floats(torch::serialize::InputArchive& ar, const std::string& key, std::vector<float>& out) {
-  const torch::Tensor t = read_tensor(ar, key);
-  if (static_cast<std::size_t>(t.numel()) != out.size()) throw std::runtime_error("checkpoint: bad size of " + key);
-  std::memcpy(out.data(), t.contiguous().data_ptr<float>(), out.size() * sizeof(float));
-}
-
-std::int64_t read_int(torch::serialize::InputArchive& ar, const std::string& key) {
-  c10::IValue v;
-  ar.read(key, v);
-  return v.toInt();
-}
-double read_double(torch::serialize::InputArchive& ar, const std::string& key) {
-  c10::IValue v;
-  ar.read(key, v);
-  return v.toDouble();
-}
-
 std::string format_duration(double s) {
   char buf[32];
   if (s < 90) std::snprintf(buf, sizeof buf, "%.0f s", s);
@@ -147,64 +89,6 @@ struct ActionNoise {
   void reset() { state = 0.0; }
 };
 
-template <class Policy>
-EvalResult evaluate(const pendulum::Params& params, Policy&& policy, int episodes, double seconds,
-                    std::int64_t eval_seed) {
-  const pendulum::Model model(params);
-  const int n_steps = static_cast<int>(std::lround(seconds / params.dt));
-  const int skip = static_cast<int>(std::lround(5.0 / params.dt));
-  EvalResult r;
-  double cost = 0.0, falls_time = 0.0;
-  long steps = 0;
-  int survived = 0;
-  for (int e = 0; e < episodes; ++e) {
-    pendulum::Rng rng(static_cast<std::uint64_t>(eval_seed + e));
-    const pendulum::State initial = model.initial_state(rng);
-    const pendulum::Trajectory tr = pendulum::simulate(model, policy, n_steps, initial, rng);
-    for (double rew : tr.reward) cost -= rew;
-    steps += static_cast<long>(tr.size());
-    if (tr.terminated) {
-      falls_time += tr.size() * params.dt;
-      continue;
-    }
-    ++survived;
-    double mean = 0.0, path = 0.0;
-    const int n = static_cast<int>(tr.size()) - skip;
-    for (int k = skip; k < static_cast<int>(tr.size()); ++k) mean += tr.cop[k];
-    mean /= n;
-    double ss = 0.0;
-    for (int k = skip; k < static_cast<int>(tr.size()); ++k) {
-      ss += (tr.cop[k] - mean) * (tr.cop[k] - mean);
-      if (k > skip) path += std::abs(tr.cop[k] - tr.cop[k - 1]);
-    }
-    r.cop_rms_mm += 1e3 * std::sqrt(ss / n);
-    r.cop_velocity_mm_s += 1e3 * path / (n * params.dt);
-  }
-  r.survival = static_cast<double>(survived) / episodes;
-  r.mean_cost = steps ? cost / steps : 0.0;
-  if (survived) {
-    r.cop_rms_mm /= survived;
-    r.cop_velocity_mm_s /= survived;
-  }
-  if (survived < episodes) r.mean_fall_time_s = falls_time / (episodes - survived);
-  return r;
-}
-
-}  // namespace
-
-EvalResult evaluate_mlp(const pendulum::Params& params, const pendulum::Mlp& policy, int episodes, double seconds,
-                        std::int64_t eval_seed) {
-  return evaluate(params, pendulum::MlpPolicy{&policy}, episodes, seconds, eval_seed);
-}
-
-EvalResult evaluate_pd(const pendulum::Params& params, int episodes, double seconds, std::int64_t eval_seed) {
-  const double mgl = params.mass * params.gravity * params.length;
-  return evaluate(params, pendulum::LinearFeedbackPolicy{1.3 * mgl, 0.3 * mgl, params.tau_max}, episodes, seconds,
-                  eval_seed);
-}
-
-namespace {
-
 class Trainer {
  public:
   Trainer(const Config& c, const RunOptions& o)
@@ -224,17 +108,16 @@ class Trainer {
 
   int run() {
     const bool resumed = opt_.resume && fs::exists(dir_ / "checkpoint.pt");
-    std::uintmax_t log_bytes = 0, timing_bytes = 0;
     if (resumed) {
-      load_checkpoint(log_bytes, timing_bytes);
+      load_checkpoint();
       if (step_ >= cfg_.train.total_steps) {
         std::cerr << dir_.string() << " is already complete (" << step_ << " of " << cfg_.train.total_steps
                   << " steps); nothing to do\n";
         return 0;
       }
     }
-    log_.open(dir_ / "log.jsonl", log_bytes, !resumed);
-    timing_.open(dir_ / "timing.jsonl", timing_bytes, !resumed);
+    log_.open(dir_ / "log.jsonl", resume_log_bytes_, !resumed);
+    timing_.open(dir_ / "timing.jsonl", resume_timing_bytes_, !resumed);
     policy_ = agent_.export_actor();
 
     const auto& t = cfg_.train;
@@ -389,8 +272,7 @@ class Trainer {
     log_.write(j);
     critic_loss_sum_ = 0.0;
     critic_loss_count_ = 0;
-    const double wall = std::chrono::duration<double>(Clock::now() - start_).count() + wall_before_;
-    timing_.write(ordered_json{{"step", step_}, {"wall_s", wall}, {"peak_rss_mb", peak_rss_mb()}});
+    timing_.write(ordered_json{{"step", step_}, {"wall_s", wall_s()}, {"peak_rss_mb", peak_rss_mb()}});
     pendulum::save_mlp((dir_ / "actor_last.txt").string(), policy_);
     // Best: survive most, then cost least.
     if (!have_best_ || e.survival > best_.survival ||
@@ -428,140 +310,58 @@ class Trainer {
     std::cerr << buf << std::flush;
   }
 
-  void save_checkpoint() {
-    torch::serialize::OutputArchive ar;
-    agent_.save(ar);
-    ar.write("step", c10::IValue(step_));
-    ar.write("episode", c10::IValue(episode_));
-    ar.write("episode_return", c10::IValue(episode_return_));
-    ar.write("episode_length", c10::IValue(episode_length_));
-    ar.write("log_bytes", c10::IValue(static_cast<std::int64_t>(log_.bytes())));
-    ar.write("timing_bytes", c10::IValue(static_cast<std::int64_t>(timing_.bytes())));
-    ar.write("wall_s", c10::IValue(wall_before_ + std::chrono::duration<double>(Clock::now() - start_).count()));
-    ar.write("rng_env", snapshot_tensor(env_.rng()));
-    ar.write("rng_explore", snapshot_tensor(explore_rng_));
-    ar.write("rng_replay", snapshot_tensor(replay_rng_));
-    const pendulum::State& s = env_.state();
-    ar.write("env_state", torch::tensor({s.theta, s.omega, s.tau, static_cast<double>(s.step)}, torch::kDouble));
-    ar.write("obs", torch::tensor(std::vector<double>(obs_.begin(), obs_.end()), torch::kDouble));
-    ar.write("ou_state", c10::IValue(noise_.state));
-    ar.write("pd", torch::tensor({pd_.survival, pd_.mean_cost, pd_.cop_rms_mm, pd_.cop_velocity_mm_s},
-                                 torch::kDouble));
-    ar.write("best", torch::tensor({have_best_ ? 1.0 : 0.0, best_.survival, best_.mean_cost,
-                                    static_cast<double>(best_step_)},
-                                   torch::kDouble));
-    ar.write("critic_loss", torch::tensor({critic_loss_sum_, static_cast<double>(critic_loss_count_),
-                                           actor_loss_last_}, torch::kDouble));
-    // Pending n-step transitions.
-    const auto& pending = nstep_.pending();
-    std::vector<float> pend;
-    for (const auto& p : pending) {
-      pend.insert(pend.end(), p.obs.begin(), p.obs.end());
-      pend.push_back(p.action[0]);
-      pend.push_back(p.reward);
-      pend.insert(pend.end(), p.next_obs.begin(), p.next_obs.end());
-      pend.push_back(p.terminated);
-      pend.push_back(p.truncated);
-    }
-    ar.write("nstep_pending", float_tensor(pend));
-    ar.write("nstep_count", c10::IValue(static_cast<std::int64_t>(pending.size())));
-    // Replay.
-    pendulum::TransitionStorage& st = cfg_.agent.prioritized ? per_.storage() : uniform_.storage();
-    ar.write("replay_size", c10::IValue(static_cast<std::int64_t>(st.size())));
-    ar.write("replay_position", c10::IValue(static_cast<std::int64_t>(st.position())));
-    ar.write("replay_obs", float_tensor(st.obs()));
-    ar.write("replay_next_obs", float_tensor(st.next_obs()));
-    ar.write("replay_action", float_tensor(st.action()));
-    ar.write("replay_reward", float_tensor(st.reward()));
-    ar.write("replay_terminated", float_tensor(st.terminated()));
-    ar.write("replay_truncated", float_tensor(st.truncated()));
-    ar.write("replay_discount", float_tensor(st.discount()));
+  // Everything a resumed run needs, listed once: save_checkpoint and load_checkpoint both walk
+  // this list (checkpoint.hpp).
+  template <class V>
+  void visit(V& v) {
+    agent_.visit(v);
+    v("step", step_);
+    v("episode", episode_);
+    v("episode_return", episode_return_);
+    v("episode_length", episode_length_);
+    checkpoint::derived(v, "log_bytes", log_.bytes(), [&](std::uintmax_t b) { resume_log_bytes_ = b; });
+    checkpoint::derived(v, "timing_bytes", timing_.bytes(), [&](std::uintmax_t b) { resume_timing_bytes_ = b; });
+    checkpoint::derived(v, "wall_s", wall_s(), [&](double w) { wall_before_ = w; });
+    checkpoint::visit_environment(v, "env", env_);
+    v("rng_explore", explore_rng_);
+    v("rng_replay", replay_rng_);
+    v("obs", std::span(obs_));
+    v("ou_state", noise_.state);
+    visit_eval(v, "pd", pd_);
+    v("have_best", have_best_);
+    visit_eval(v, "best", best_);
+    v("best_step", best_step_);
+    v("critic_loss_sum", critic_loss_sum_);
+    v("critic_loss_count", critic_loss_count_);
+    v("actor_loss_last", actor_loss_last_);
+    checkpoint::visit_n_step(v, "nstep_pending", nstep_, obs_dim_);
     if (cfg_.agent.prioritized) {
-      std::vector<double> leaves(st.size());
-      for (std::size_t i = 0; i < st.size(); ++i) leaves[i] = per_.tree().get(i);
-      ar.write("per_leaves", torch::tensor(leaves, torch::kDouble));
-      ar.write("per_max_priority", c10::IValue(per_.max_priority()));
+      checkpoint::visit_storage(v, "replay", per_.storage());
+      checkpoint::visit_priorities(v, "per", per_);
+    } else {
+      checkpoint::visit_storage(v, "replay", uniform_.storage());
     }
-    const fs::path path = dir_ / "checkpoint.pt", tmp = dir_ / "checkpoint.pt.tmp";
-    ar.save_to(tmp.string());
-    fs::rename(tmp, path);  // atomic: a reader sees the old or the new checkpoint, never half of one
+  }
+
+  void save_checkpoint() {
+    checkpoint::Saver saver;
+    visit(saver);
+    saver.save(dir_ / "checkpoint.pt");
     last_checkpoint_ = step_;
   }
 
-  void load_checkpoint(std::uintmax_t& log_bytes, std::uintmax_t& timing_bytes) {
-    torch::serialize::InputArchive ar;
-    ar.load_from((dir_ / "checkpoint.pt").string());
-    agent_.load(ar);
-    step_ = read_int(ar, "step");
-    episode_ = read_int(ar, "episode");
-    episode_return_ = read_double(ar, "episode_return");
-    episode_length_ = read_int(ar, "episode_length");
-    log_bytes = static_cast<std::uintmax_t>(read_int(ar, "log_bytes"));
-    timing_bytes = static_cast<std::uintmax_t>(read_int(ar, "timing_bytes"));
-    wall_before_ = read_double(ar, "wall_s");
-    restore_rng(env_.rng(), read_tensor(ar, "rng_env"));
-    restore_rng(explore_rng_, read_tensor(ar, "rng_explore"));
-    restore_rng(replay_rng_, read_tensor(ar, "rng_replay"));
-    auto doubles = [&](const char* key) {
-      torch::Tensor x;
-      ar.read(key, x);
-      x = x.contiguous();
-      return std::vector<double>(x.data_ptr<double>(), x.data_ptr<double>() + x.numel());
-    };
-    const auto s = doubles("env_state");
-    env_.set_state(pendulum::State{s[0], s[1], s[2], static_cast<int>(s[3])});
-    const auto o = doubles("obs");
-    std::copy(o.begin(), o.end(), obs_.begin());
-    noise_.state = read_double(ar, "ou_state");
-    const auto pd = doubles("pd");
-    pd_ = EvalResult{pd[0], pd[1], pd[2], pd[3], 0.0};
-    const auto best = doubles("best");
-    have_best_ = best[0] != 0.0;
-    best_.survival = best[1];
-    best_.mean_cost = best[2];
-    best_step_ = static_cast<std::int64_t>(best[3]);
-    const auto cl = doubles("critic_loss");
-    critic_loss_sum_ = cl[0];
-    critic_loss_count_ = static_cast<std::int64_t>(cl[1]);
-    actor_loss_last_ = cl[2];
-    const auto count = read_int(ar, "nstep_count");
-    const torch::Tensor t = read_tensor(ar, "nstep_pending").contiguous();
-    const float* p = t.data_ptr<float>();
-    std::deque<pendulum::Transition> pending;
-    for (std::int64_t i = 0; i < count; ++i) {
-      pendulum::Transition x;
-      x.obs.assign(p, p + obs_dim_);
-      p += obs_dim_;
-      x.action = {*p++};
-      x.reward = *p++;
-      x.next_obs.assign(p, p + obs_dim_);
-      p += obs_dim_;
-      x.terminated = *p++ != 0.0f;
-      x.truncated = *p++ != 0.0f;
-      pending.push_back(std::move(x));
-    }
-    nstep_.restore(std::move(pending));
-    pendulum::TransitionStorage& st = cfg_.agent.prioritized ? per_.storage() : uniform_.storage();
-    read_floats(ar, "replay_obs", st.obs());
-    read_floats(ar, "replay_next_obs", st.next_obs());
-    read_floats(ar, "replay_action", st.action());
-    read_floats(ar, "replay_reward", st.reward());
-    read_floats(ar, "replay_terminated", st.terminated());
-    read_floats(ar, "replay_truncated", st.truncated());
-    read_floats(ar, "replay_discount", st.discount());
-    st.set_counters(static_cast<std::size_t>(read_int(ar, "replay_size")),
-                    static_cast<std::size_t>(read_int(ar, "replay_position")));
-    if (cfg_.agent.prioritized) {
-      const auto leaves = doubles("per_leaves");
-      for (std::size_t i = 0; i < leaves.size(); ++i) per_.restore_priority(i, leaves[i]);
-      per_.set_max_priority(read_double(ar, "per_max_priority"));
-    }
+  void load_checkpoint() {
+    checkpoint::Loader loader(dir_ / "checkpoint.pt");
+    visit(loader);
     last_checkpoint_ = step_;
     if (step_ < cfg_.train.total_steps) std::cerr << "resuming " << dir_.string() << " from step " << step_ << "\n";
   }
 
+  // Wall clock of the whole run so far, over every session.
+  double wall_s() const { return wall_before_ + std::chrono::duration<double>(Clock::now() - start_).count(); }
+
   void write_summary() {
-    const double wall = wall_before_ + std::chrono::duration<double>(Clock::now() - start_).count();
+    const double wall = wall_s();
     ordered_json j{{"total_steps", step_},
                    {"episodes", episode_},
                    {"updates", agent_.updates()},
@@ -600,6 +400,7 @@ class Trainer {
   LogFile log_, timing_;
   std::int64_t step_ = 0, episode_ = 0, episode_length_ = 0, start_step_ = 0, last_checkpoint_ = -1;
   double episode_return_ = 0.0, wall_before_ = 0.0;
+  std::uintmax_t resume_log_bytes_ = 0, resume_timing_bytes_ = 0;  // the logs' lengths at the loaded checkpoint
   EvalResult pd_, last_eval_, best_;
   bool have_eval_ = false, have_best_ = false;
   std::int64_t best_step_ = -1;

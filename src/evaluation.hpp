@@ -1,0 +1,37 @@
+// Deterministic evaluation of a policy: noise on, no exploration noise. No torch here.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "pendulum/learning/mlp.hpp"
+#include "pendulum/model/params.hpp"
+
+namespace trainer {
+
+// What an evaluation measured.
+struct EvalResult {
+  double survival = 0.0;           // fraction of episodes that did not fall
+  double mean_cost = 0.0;          // mean of -reward per step over all steps taken
+  double cop_rms_mm = 0.0;         // raw COP RMS after the first 5 s, mean over surviving episodes, mm
+  double cop_velocity_mm_s = 0.0;  // raw COP mean velocity, same episodes, mm/s
+  double mean_fall_time_s = 0.0;   // over fallen episodes, s (0 when none fell)
+};
+
+// Every field, for checkpoints (checkpoint.hpp).
+template <class Visitor>
+void visit_eval(Visitor& v, const std::string& prefix, EvalResult& e) {
+  v(prefix + "_survival", e.survival);
+  v(prefix + "_mean_cost", e.mean_cost);
+  v(prefix + "_cop_rms_mm", e.cop_rms_mm);
+  v(prefix + "_cop_velocity_mm_s", e.cop_velocity_mm_s);
+  v(prefix + "_mean_fall_time_s", e.mean_fall_time_s);
+}
+
+// Episodes of eval_seconds from seeds eval_seed .. eval_seed + episodes - 1.
+EvalResult evaluate_mlp(const pendulum::Params& params, const pendulum::Mlp& policy, int episodes, double seconds,
+                        std::int64_t eval_seed);
+// The PD reference, kp = 1.3 m g l, kd = 0.3 m g l s.
+EvalResult evaluate_pd(const pendulum::Params& params, int episodes, double seconds, std::int64_t eval_seed);
+
+}  // namespace trainer
