@@ -60,10 +60,15 @@ Agent::Agent(const Config& config, int obs_dim) : cfg_(config.agent), obs_dim_(o
     for (const auto& p : critic2_->parameters()) critic_params_.push_back(p);
   }
   for (std::size_t i = 0; i < online.size(); ++i) {
-    for (const auto& t : state_tensors(online[i])) online_params_.push_back(t);
-    for (const auto& t : state_tensors(target[i])) target_params_.push_back(t);
+    const auto from = state_tensors(online[i]), to = state_tensors(target[i]);
+    for (std::size_t k = 0; k < from.size(); ++k) {
+      const bool floating = from[k].is_floating_point();
+      (floating ? online_params_ : online_counters_).push_back(from[k]);
+      (floating ? target_params_ : target_counters_).push_back(to[k]);
+    }
   }
   copy_into(online_params_, target_params_);
+  copy_into(online_counters_, target_counters_);
   for (auto& net : target) net->eval();
   actor_scale_ = scale;
   critic_scale_ = scale;
@@ -332,8 +337,9 @@ double Agent::actor_gradients_hand(const pendulum::TransitionBatch& b) {
 
 void Agent::soft_update() {
   torch::NoGradGuard no_grad;
-  // lerp: target + tau * (online - target), one fused call over every tensor.
+  // lerp: target + tau * (online - target), one fused call over every floating tensor.
   torch::_foreach_lerp_(target_params_, online_params_, cfg_.tau);
+  copy_into(online_counters_, target_counters_);
 }
 
 }  // namespace trainer

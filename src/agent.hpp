@@ -100,7 +100,10 @@ class Agent {
   MlpNet actor_{nullptr}, actor_target_{nullptr};
   MlpNet critic1_{nullptr}, critic1_target_{nullptr}, critic2_{nullptr}, critic2_target_{nullptr};
   std::unique_ptr<FusedAdam> actor_opt_, critic_opt_;
-  std::vector<torch::Tensor> online_params_, target_params_, critic_params_;
+  // The networks' floating parameters and buffers, which the target networks follow by soft
+  // updates, and their integer buffers (batch norm's num_batches_tracked), which they copy.
+  std::vector<torch::Tensor> online_params_, target_params_, online_counters_, target_counters_;
+  std::vector<torch::Tensor> critic_params_;
   std::vector<torch::Tensor> critic_grads_, actor_grads_;
   std::vector<float> actor_scale_, critic_scale_;  // input scales, as the networks' input_scale
   Backprop backprop_ = Backprop::autograd;

@@ -110,6 +110,27 @@ def test_prioritized_nstep_td3_options_run(train_exe, tmp_path):
     assert pc.load_mlp(str(tmp_path / "run" / "actor_last.txt")).input_dim == 3
 
 
+def test_batch_norm_agent_trains_exports_and_resumes(train_exe, tmp_path):
+    # Batch norm's integer buffer (num_batches_tracked) is copied into the target networks,
+    # not interpolated; the exported actor has the eval-mode statistics folded in.
+    cfg = write_config(tmp_path / "cfg.json", {
+        "agent": {"normalization": "batch", "algorithm": "td3"},
+        "train": {"total_steps": 2000},
+    })
+    straight = run(train_exe, "--config", cfg, "--run-dir", tmp_path / "straight")
+    assert straight.returncode == 0, straight.stderr
+    evals = [r for r in records(tmp_path / "straight") if r["type"] == "eval"]
+    assert [e["step"] for e in evals] == [1000, 2000] and evals[-1]["updates"] == 1500
+    actor = pc.load_mlp(str(tmp_path / "straight" / "actor_last.txt"))
+    assert actor.input_dim == 2 and actor.output_dim == 1 and actor.odd
+    killed = run(train_exe, "--config", cfg, "--run-dir", tmp_path / "run", "--kill-at-step", 1500)
+    assert killed.returncode == 137
+    resumed = run(train_exe, "--resume", tmp_path / "run")
+    assert resumed.returncode == 0, resumed.stderr
+    for name in ("log.jsonl", "actor_last.txt", "actor_best.txt"):
+        assert (tmp_path / "run" / name).read_bytes() == (tmp_path / "straight" / name).read_bytes(), name
+
+
 def _assert_clean_failure(result, *needles):
     assert result.returncode == 2, result.stderr
     lines = [line for line in result.stderr.splitlines() if line.strip()]
