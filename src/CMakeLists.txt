@@ -3,7 +3,7 @@ find_package(nlohmann_json 3 REQUIRED)
 
 # Config parsing and the run directory's plain files have no torch in them: a library of their
 # own, tested without libtorch.
-add_library(trainer_config STATIC config.cpp atomic_file.cpp)
+add_library(trainer_config STATIC config.cpp atomic_file.cpp run_directory.cpp)
 target_include_directories(trainer_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(trainer_config PUBLIC pendulum nlohmann_json::nlohmann_json)
 

@@ -10,6 +10,7 @@
 
 #include "atomic_file.hpp"
 #include "config.hpp"
+#include "run_directory.hpp"
 #include "trainer.hpp"
 
 namespace fs = std::filesystem;
@@ -25,7 +26,8 @@ const char* kUsage =
     "  --config FILE   JSON config; sections env, agent, train, output. Missing keys take\n"
     "                  the defaults that --dump-config prints.\n"
     "  --run-dir DIR   output directory (overrides output.run_dir)\n"
-    "  --overwrite     replace an existing run directory\n"
+    "  --overwrite     replace an existing run directory (one that holds the config.json\n"
+    "                  train writes); any other non-empty directory is left alone\n"
     "  --resume DIR    continue a killed or interrupted run from its last checkpoint\n"
     "  --dump-config   print the full default config and exit\n";
 
@@ -100,6 +102,11 @@ int main(int argc, char** argv) {
                              "' already exists; pass --overwrite to replace it or --resume to continue it");
         }
         if (!fs::is_directory(dir)) return usage_error("'" + options.run_dir + "' exists and is not a directory");
+        if (!trainer::is_run_directory(dir)) {
+          return usage_error("--overwrite refuses '" + options.run_dir +
+                             "': not a run directory (it has no config.json with env, agent, train and output "
+                             "sections); nothing was deleted");
+        }
         fs::remove_all(dir);
       }
       fs::create_directories(dir);

@@ -163,6 +163,38 @@ def test_bad_input_fails_with_one_line_and_touches_nothing(train_exe, tmp_path):
     _assert_clean_failure(run(train_exe, "--resume", tmp_path / "nowhere"), "nowhere")
 
 
+def _tree(path):
+    return {str(p.relative_to(path)): (p.read_bytes() if p.is_file() else None) for p in sorted(path.rglob("*"))}
+
+
+def test_overwrite_replaces_a_run_directory_and_nothing_else(train_exe, smoke_run, tmp_path):
+    good = write_config(tmp_path / "good.json", {"train": {"total_steps": 1000}})
+    # Not run directories: no config.json, a config.json that is not JSON, one that lacks a section.
+    cases = {"plain": {"keep.txt": "mine", "sub/notes.txt": "also mine"},
+             "not_json": {"config.json": "{not json", "keep.txt": "mine"},
+             "partial": {"config.json": json.dumps({"env": {}, "agent": {}, "train": {}}), "keep.txt": "mine"},
+             "wrong_type": {"config.json": json.dumps({"env": {}, "agent": {}, "train": {}, "output": 1})}}
+    for name, files in cases.items():
+        d = tmp_path / name
+        for rel, text in files.items():
+            (d / rel).parent.mkdir(parents=True, exist_ok=True)
+            (d / rel).write_text(text)
+        before = _tree(d)
+        result = run(train_exe, "--config", good, "--run-dir", d, "--overwrite")
+        _assert_clean_failure(result, "not a run directory", str(d))
+        assert _tree(d) == before, name
+    # A real run directory is replaced: its old files are gone, the new run's are there.
+    import shutil
+    old = tmp_path / "old_run"
+    shutil.copytree(smoke_run[0], old)
+    (old / "stale.txt").write_text("from before")
+    result = run(train_exe, "--config", good, "--run-dir", old, "--overwrite")
+    assert result.returncode == 0, result.stderr
+    assert not (old / "stale.txt").exists()
+    assert json.loads((old / "config.json").read_text())["train"]["total_steps"] == 1000
+    assert [r["step"] for r in records(old) if r["type"] == "eval"] == [1000]
+
+
 def test_dump_config_prints_every_default(train_exe):
     result = run(train_exe, "--dump-config")
     assert result.returncode == 0
