@@ -177,8 +177,10 @@ double Agent::actor_gradients_autograd(const pendulum::TransitionBatch& b) {
   const auto n = static_cast<std::int64_t>(b.size);
   const auto obs = column(b.obs, n, obs_dim_), next_obs = column(b.next_obs, n, obs_dim_);
   for (auto& p : critic_params_) p.requires_grad_(false);  // gradients flow to the action only
-  // One actor pass over [s; s'; s + e]: CAPS (Mysore et al. 2021) smooths the policy in
-  // time and in state, which keeps its gains finite.
+  // One actor pass over [s_t; s_{t+n}; s_t + e]: CAPS (Mysore et al. 2021) smooths the policy
+  // in time and in state, which keeps its gains finite. The temporal term compares pi(s_t)
+  // with pi(s_{t+n}), the batch's next_obs: with n-step returns that is n steps ahead (fewer
+  // where the episode ended), not Mysore et al.'s one step.
   std::vector<torch::Tensor> inputs{obs};
   if (cfg_.smooth_temporal > 0) inputs.push_back(next_obs);
   if (cfg_.smooth_spatial > 0) inputs.push_back(obs + column(perturb_, n, obs_dim_) / actor_->input_scale);
@@ -239,7 +241,8 @@ const float* Agent::actor_action_hand(const MlpNetImpl& actor, backprop::Trace& 
 
 double Agent::critic_gradients_hand(const pendulum::TransitionBatch& b, std::vector<double>* td_abs) {
   const auto n = static_cast<std::int64_t>(b.size);
-  // y = r + gamma^n (1 - terminated) Q'(s', pi'(s') [+ clipped noise]); TD3 takes the smaller Q'.
+  // y = r + gamma^n (1 - terminated) Q'(s_{t+n}, pi'(s_{t+n}) [+ clipped noise]), s_{t+n} the
+  // batch's next_obs; TD3 takes the smaller Q'.
   const float* pi_next = actor_action_hand(*actor_target_, target_actor_trace_, b.next_obs.data(), n);
   next_action_.assign(pi_next, pi_next + n);
   if (td3_ && cfg_.target_noise > 0) {
@@ -283,7 +286,7 @@ double Agent::actor_gradients_hand(const pendulum::TransitionBatch& b) {
   const auto n = static_cast<std::int64_t>(b.size);
   const std::int64_t d = obs_dim_;
   const bool temporal = cfg_.smooth_temporal > 0, spatial = cfg_.smooth_spatial > 0;
-  const std::int64_t blocks = 1 + temporal + spatial, m = blocks * n;  // actions: [s; s'; s + e]
+  const std::int64_t blocks = 1 + temporal + spatial, m = blocks * n;  // [s_t; s_{t+n}; s_t + e]
   const bool odd = actor_->odd;
   actor_obs_.resize(m * d);
   for (std::int64_t i = 0; i < n * d; ++i) {
@@ -293,7 +296,8 @@ double Agent::actor_gradients_hand(const pendulum::TransitionBatch& b) {
   }
   const float* a = actor_action_hand(*actor_, actor_trace_, actor_obs_.data(), m);
 
-  // L = -mean Q(s, pi(s)) + w_t mean (pi(s) - pi(s'))^2 + w_s mean (pi(s) - pi(s + e))^2.
+  // L = -mean Q(s_t, pi(s_t)) + w_t mean (pi(s_t) - pi(s_{t+n}))^2 + w_s mean (pi(s_t) - pi(s_t + e))^2,
+  // s_{t+n} the batch's next_obs (see actor_gradients_autograd).
   critic_input(actor_critic_trace_, b.obs.data(), a, n);
   const float* q = actor_critic_trace_.forward(*critic1_);
   double q_sum = 0.0;

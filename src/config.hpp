@@ -41,7 +41,8 @@ struct AgentConfig {
   int policy_delay = 2;                      // critic updates per actor update (td3), updates
   double target_noise = 0.2;                 // target-policy smoothing noise SD (td3), action units
   double target_noise_clip = 0.5;            // clip of the smoothing noise (td3), action units
-  double smooth_temporal = 1.0;              // actor loss weight on (pi(s) - pi(s'))^2 (CAPS), 1/action^2
+  double smooth_temporal = 1.0;              // actor loss weight on (pi(s_t) - pi(s_{t+n}))^2 (CAPS), 1/action^2;
+                                             // s_{t+n} = the batch's next_obs: n_step steps on, fewer at an episode end
   double smooth_spatial = 0.3;               // actor loss weight on (pi(s) - pi(s + e))^2 (CAPS), 1/action^2
   double smooth_sigma = 0.05;                // SD of e, in network-input units (after obs scaling)
   double obs_scale_theta = 10.0;             // network input = theta * this, 1/rad
