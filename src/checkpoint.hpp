@@ -97,7 +97,9 @@ class Loader {
   template <Element T, std::size_t N>
   void operator()(const std::string& key, std::span<T, N> values) {
     const torch::Tensor t = read_tensor(key, c10::CppTypeToScalarType<T>::value);
-    if (static_cast<std::size_t>(t.numel()) != values.size()) throw std::runtime_error("checkpoint: bad size of " + key);
+    if (static_cast<std::size_t>(t.numel()) != values.size()) {
+      throw std::runtime_error("checkpoint: bad size of " + key);
+    }
     std::copy_n(t.data_ptr<T>(), values.size(), values.data());
   }
   template <Element T>

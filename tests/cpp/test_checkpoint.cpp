@@ -1,0 +1,99 @@
+// The checkpoint visitors: what a Saver writes, a Loader reads back into the same fields.
+#include <filesystem>
+
+#include "checkpoint.hpp"
+#include "mlp_net.hpp"
+#include "pendulum/model/params.hpp"
+// c10 defines a CHECK macro of its own (an abort-style log check): Catch's must win.
+#undef CHECK
+#include <catch2/catch.hpp>
+
+using namespace trainer;
+
+namespace {
+
+// One holder of every kind of field the visitors take.
+struct Holder {
+  std::int64_t count = 0;
+  int small = 0;
+  bool flag = false;
+  double x = 0.0;
+  std::vector<double> grows;
+  std::array<float, 3> fixed{};
+  torch::Tensor tensor = torch::zeros({2, 2});
+  pendulum::Rng rng{1};
+  template <class V>
+  void visit(V& v) {
+    v("count", count);
+    v("small", small);
+    v("flag", flag);
+    v("x", x);
+    v("grows", grows);
+    v("fixed", std::span(fixed));
+    v("tensor", tensor);
+    v("rng", rng);
+  }
+};
+
+}  // namespace
+
+TEST_CASE("a Saver's fields come back through a Loader", "[checkpoint]") {
+  const auto path = std::filesystem::temp_directory_path() / "pendulum_test_checkpoint.pt";
+  Holder a;
+  a.count = -(std::int64_t{1} << 40);
+  a.small = 7;
+  a.flag = true;
+  a.x = 0.1;
+  a.grows = {1.5, -2.0, 3e-300};
+  a.fixed = {1.0f, 2.0f, 3.0f};
+  a.tensor = torch::tensor({1.0f, 2.0f, 3.0f, 4.0f}).reshape({2, 2});
+  a.rng.normal();  // leaves a cached Box-Muller draw
+  {
+    checkpoint::Saver saver;
+    a.visit(saver);
+    saver.save(path);
+  }
+  CHECK(!std::filesystem::exists(path.string() + ".tmp"));
+  Holder b;
+  checkpoint::Loader loader(path);
+  b.visit(loader);
+  CHECK(b.count == a.count);
+  CHECK(b.small == 7);
+  CHECK(b.flag);
+  CHECK(b.x == 0.1);
+  CHECK(b.grows == a.grows);
+  CHECK(b.fixed == a.fixed);
+  CHECK(torch::equal(b.tensor, a.tensor));
+  for (int i = 0; i < 5; ++i) CHECK(b.rng.normal() == a.rng.normal());
+  std::filesystem::remove(path);
+}
+
+TEST_CASE("checkpointed networks and environments continue identically", "[checkpoint]") {
+  const auto path = std::filesystem::temp_directory_path() / "pendulum_test_checkpoint_env.pt";
+  torch::manual_seed(4);
+  MlpNet net(2, std::vector<int>{8}, 1, "relu", "batch", true, torch::tensor({1.0f, 1.0f}));
+  net->forward(torch::randn({16, 2}));  // batch-norm statistics and num_batches_tracked move
+  pendulum::Environment env(pendulum::Params{}, 3);
+  env.reset(3);
+  for (int i = 0; i < 10; ++i) env.step(0.1);
+  {
+    checkpoint::Saver saver;
+    saver("net", *net);
+    checkpoint::visit_environment(saver, "env", env);
+    saver.save(path);
+  }
+  torch::manual_seed(5);
+  MlpNet other(2, std::vector<int>{8}, 1, "relu", "batch", true, torch::tensor({1.0f, 1.0f}));
+  pendulum::Environment copy(pendulum::Params{}, 99);
+  checkpoint::Loader loader(path);
+  loader("net", *other);
+  checkpoint::visit_environment(loader, "env", copy);
+  const auto sa = net->named_buffers(), sb = other->named_buffers();
+  for (const auto& item : sa) CHECK(torch::equal(item.value(), sb[item.key()]));
+  for (int i = 0; i < 20; ++i) {
+    const auto ra = env.step(-0.2), rb = copy.step(-0.2);
+    CHECK(ra.observation == rb.observation);
+    CHECK(ra.outcome.reward == rb.outcome.reward);
+  }
+  std::filesystem::remove(path);
+}
