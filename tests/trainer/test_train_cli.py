@@ -29,6 +29,15 @@ def write_config(path, overrides=None):
     return path
 
 
+def kill_and_resume(train_exe, cfg, run_dir, kill_at):
+    """Trains cfg into run_dir, stopped at step kill_at as SIGKILL would, then resumes it."""
+    killed = run(train_exe, "--config", cfg, "--run-dir", run_dir, "--kill-at-step", kill_at)
+    assert killed.returncode == 137
+    resumed = run(train_exe, "--resume", run_dir)
+    assert resumed.returncode == 0, resumed.stderr
+    return resumed
+
+
 def records(run_dir):
     return [json.loads(line) for line in (run_dir / "log.jsonl").read_text().splitlines()]
 
@@ -84,10 +93,7 @@ def test_same_config_same_log(train_exe, smoke_run, tmp_path):
 def test_killed_run_resumes_to_the_same_result(train_exe, smoke_run, tmp_path, kill_at):
     run_dir, _ = smoke_run
     cfg = write_config(tmp_path / "cfg.json")
-    killed = run(train_exe, "--config", cfg, "--run-dir", tmp_path / "run", "--kill-at-step", kill_at)
-    assert killed.returncode == 137
-    resumed = run(train_exe, "--resume", tmp_path / "run")
-    assert resumed.returncode == 0, resumed.stderr
+    resumed = kill_and_resume(train_exe, cfg, tmp_path / "run", kill_at)
     assert "resuming" in resumed.stderr
     assert (tmp_path / "run" / "log.jsonl").read_bytes() == (run_dir / "log.jsonl").read_bytes()
     assert (tmp_path / "run" / "actor_last.txt").read_bytes() == (run_dir / "actor_last.txt").read_bytes()
@@ -100,10 +106,7 @@ def test_prioritized_nstep_td3_options_run(train_exe, tmp_path):
         "env": {"observe_torque": True},
         "train": {"total_steps": 2000},
     })
-    killed = run(train_exe, "--config", cfg, "--run-dir", tmp_path / "run", "--kill-at-step", 1500)
-    assert killed.returncode == 137
-    resumed = run(train_exe, "--resume", tmp_path / "run")
-    assert resumed.returncode == 0, resumed.stderr
+    kill_and_resume(train_exe, cfg, tmp_path / "run", 1500)
     straight = run(train_exe, "--config", cfg, "--run-dir", tmp_path / "straight")
     assert straight.returncode == 0, straight.stderr
     assert (tmp_path / "run" / "log.jsonl").read_bytes() == (tmp_path / "straight" / "log.jsonl").read_bytes()
@@ -123,10 +126,7 @@ def test_batch_norm_agent_trains_exports_and_resumes(train_exe, tmp_path):
     assert [e["step"] for e in evals] == [1000, 2000] and evals[-1]["updates"] == 1500
     actor = pc.load_mlp(str(tmp_path / "straight" / "actor_last.txt"))
     assert actor.input_dim == 2 and actor.output_dim == 1 and actor.odd
-    killed = run(train_exe, "--config", cfg, "--run-dir", tmp_path / "run", "--kill-at-step", 1500)
-    assert killed.returncode == 137
-    resumed = run(train_exe, "--resume", tmp_path / "run")
-    assert resumed.returncode == 0, resumed.stderr
+    kill_and_resume(train_exe, cfg, tmp_path / "run", 1500)
     for name in ("log.jsonl", "actor_last.txt", "actor_best.txt"):
         assert (tmp_path / "run" / name).read_bytes() == (tmp_path / "straight" / name).read_bytes(), name
 
