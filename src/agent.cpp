@@ -8,30 +8,6 @@
 namespace trainer {
 namespace {
 
-torch::Tensor activate(pendulum::Activation a, const torch::Tensor& x) {
-  switch (a) {
-    case pendulum::Activation::relu: return torch::relu(x);
-    case pendulum::Activation::tanh: return torch::tanh(x);
-    case pendulum::Activation::elu: return torch::elu(x);
-    case pendulum::Activation::leaky_relu: return torch::leaky_relu(x, 0.01);
-    default: return x;
-  }
-}
-
-// Parameters are contiguous float32 on the CPU: read them in place, without torch ops
-// (the actor is exported after every actor update, for acting).
-Eigen::MatrixXd to_matrix(const torch::Tensor& t) {
-  TORCH_CHECK(t.is_contiguous() && t.scalar_type() == torch::kFloat && t.dim() == 2, "expected a float matrix");
-  return Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
-             t.data_ptr<float>(), t.size(0), t.size(1))
-      .cast<double>();
-}
-
-Eigen::VectorXd to_vector(const torch::Tensor& t) {
-  TORCH_CHECK(t.is_contiguous() && t.scalar_type() == torch::kFloat, "expected a float vector");
-  return Eigen::Map<const Eigen::VectorXf>(t.data_ptr<float>(), t.numel()).cast<double>();
-}
-
 void copy_into(const std::vector<torch::Tensor>& from, std::vector<torch::Tensor>& to) {
   torch::NoGradGuard no_grad;
   for (std::size_t i = 0; i < from.size(); ++i) to[i].copy_(from[i]);
@@ -57,112 +33,6 @@ torch::Tensor column(const std::vector<float>& v, std::int64_t n, std::int64_t w
 }
 
 }  // namespace
-
-FusedAdam::FusedAdam(std::vector<torch::Tensor> params, double lr, double weight_decay)
-    : params_(std::move(params)), lr_(lr), weight_decay_(weight_decay) {
-  for (const auto& p : params_) {
-    exp_avgs_.push_back(torch::zeros_like(p));
-    exp_avg_sqs_.push_back(torch::zeros_like(p));
-    steps_.push_back(torch::zeros({}, torch::kFloat));
-  }
-}
-
-void FusedAdam::step(const std::vector<torch::Tensor>& grads) {
-  TORCH_CHECK(grads.size() == params_.size(), "one gradient per parameter");
-  torch::NoGradGuard no_grad;
-  torch::_foreach_add_(steps_, 1);
-  at::_fused_adam_(params_, grads, exp_avgs_, exp_avg_sqs_, {}, steps_, lr_ * lr_factor_, 0.9, 0.999, weight_decay_, 1e-8,
-                   /*amsgrad=*/false, /*maximize=*/false);
-}
-
-void FusedAdam::save(torch::serialize::OutputArchive& archive) const {
-  for (std::size_t i = 0; i < params_.size(); ++i) {
-    archive.write("exp_avg" + std::to_string(i), exp_avgs_[i]);
-    archive.write("exp_avg_sq" + std::to_string(i), exp_avg_sqs_[i]);
-    archive.write("step" + std::to_string(i), steps_[i]);
-  }
-}
-
-void FusedAdam::load(torch::serialize::InputArchive& archive) {
-  torch::NoGradGuard no_grad;
-  for (std::size_t i = 0; i < params_.size(); ++i) {
-    for (auto [name, target] : {std::pair{"exp_avg", &exp_avgs_[i]}, std::pair{"exp_avg_sq", &exp_avg_sqs_[i]},
-                                std::pair{"step", &steps_[i]}}) {
-      torch::Tensor t;
-      archive.read(name + std::to_string(i), t);
-      target->copy_(t);
-    }
-  }
-}
-
-MlpNetImpl::MlpNetImpl(int in, const std::vector<int>& hidden, int out, const std::string& act,
-                       const std::string& normalization, bool tanh_out, torch::Tensor scale, bool odd_)
-    : activation(pendulum::activation_from_name(act)), tanh_output(tanh_out), odd(odd_) {
-  input_scale = register_buffer("input_scale", scale.to(torch::kFloat).reshape({in}).clone());
-  int width = in;
-  for (std::size_t j = 0; j < hidden.size(); ++j) {
-    linears.push_back(register_module("linear" + std::to_string(j), torch::nn::Linear(width, hidden[j])));
-    if (normalization == "layer") {
-      layer_norms.push_back(register_module(
-          "layer_norm" + std::to_string(j), torch::nn::LayerNorm(torch::nn::LayerNormOptions({hidden[j]}))));
-    } else if (normalization == "batch") {
-      batch_norms.push_back(
-          register_module("batch_norm" + std::to_string(j), torch::nn::BatchNorm1d(hidden[j])));
-    }
-    width = hidden[j];
-  }
-  linears.push_back(register_module("linear" + std::to_string(hidden.size()), torch::nn::Linear(width, out)));
-  // Small final layer (Lillicrap et al. 2016, section 7): initial outputs near zero.
-  torch::NoGradGuard no_grad;
-  linears.back()->weight.uniform_(-3e-3, 3e-3);
-  linears.back()->bias.uniform_(-3e-3, 3e-3);
-}
-
-torch::Tensor MlpNetImpl::forward(torch::Tensor x) {
-  x = x * input_scale;
-  if (!odd) return body(x);
-  // One pass over [x; -x], so batch norm sees both halves as one batch.
-  const auto n = x.size(0);
-  const auto y = body(torch::cat({x, -x}, 0));
-  return 0.5 * (y.slice(0, 0, n) - y.slice(0, n));
-}
-
-torch::Tensor MlpNetImpl::body(torch::Tensor x) {
-  const std::size_t hidden = linears.size() - 1;
-  for (std::size_t j = 0; j < hidden; ++j) {
-    x = linears[j]->forward(x);
-    if (!layer_norms.empty()) x = layer_norms[j]->forward(x);
-    if (!batch_norms.empty()) x = batch_norms[j]->forward(x);
-    x = activate(activation, x);
-  }
-  x = linears.back()->forward(x);
-  return tanh_output ? torch::tanh(x) : x;
-}
-
-pendulum::Mlp MlpNetImpl::to_core() const {
-  std::vector<pendulum::DenseLayer> layers;
-  for (std::size_t j = 0; j < linears.size(); ++j) {
-    pendulum::DenseLayer L;
-    L.weight = to_matrix(linears[j]->weight);
-    L.bias = to_vector(linears[j]->bias);
-    const bool last = j + 1 == linears.size();
-    L.activation = last ? (tanh_output ? pendulum::Activation::tanh : pendulum::Activation::identity) : activation;
-    if (!last && !layer_norms.empty()) {
-      L.norm_gain = to_vector(layer_norms[j]->weight);
-      L.norm_bias = to_vector(layer_norms[j]->bias);
-      L.norm_eps = layer_norms[j]->options.eps();
-    }
-    if (!last && !batch_norms.empty()) {  // eval-mode batch norm is affine: fold it in
-      const auto& bn = batch_norms[j];
-      const Eigen::VectorXd a = to_vector(bn->weight).array() /
-                                (to_vector(bn->running_var).array() + bn->options.eps()).sqrt();
-      L.weight = a.asDiagonal() * L.weight;
-      L.bias = (a.array() * (L.bias - to_vector(bn->running_mean)).array()).matrix() + to_vector(bn->bias);
-    }
-    layers.push_back(std::move(L));
-  }
-  return pendulum::Mlp(std::move(layers), {}, to_vector(input_scale), {}, odd);
-}
 
 Agent::Agent(const Config& config, int obs_dim) : cfg_(config.agent), obs_dim_(obs_dim), td3_(cfg_.algorithm == "td3") {
   std::vector<float> scale{static_cast<float>(cfg_.obs_scale_theta), static_cast<float>(cfg_.obs_scale_omega)};
@@ -190,10 +60,15 @@ Agent::Agent(const Config& config, int obs_dim) : cfg_(config.agent), obs_dim_(o
     for (const auto& p : critic2_->parameters()) critic_params_.push_back(p);
   }
   for (std::size_t i = 0; i < online.size(); ++i) {
-    for (const auto& t : state_tensors(online[i])) online_params_.push_back(t);
-    for (const auto& t : state_tensors(target[i])) target_params_.push_back(t);
+    const auto from = state_tensors(online[i]), to = state_tensors(target[i]);
+    for (std::size_t k = 0; k < from.size(); ++k) {
+      const bool floating = from[k].is_floating_point();
+      (floating ? online_params_ : online_counters_).push_back(from[k]);
+      (floating ? target_params_ : target_counters_).push_back(to[k]);
+    }
   }
   copy_into(online_params_, target_params_);
+  copy_into(online_counters_, target_counters_);
   for (auto& net : target) net->eval();
   actor_scale_ = scale;
   critic_scale_ = scale;
@@ -302,8 +177,10 @@ double Agent::actor_gradients_autograd(const pendulum::TransitionBatch& b) {
   const auto n = static_cast<std::int64_t>(b.size);
   const auto obs = column(b.obs, n, obs_dim_), next_obs = column(b.next_obs, n, obs_dim_);
   for (auto& p : critic_params_) p.requires_grad_(false);  // gradients flow to the action only
-  // One actor pass over [s; s'; s + e]: CAPS (Mysore et al. 2021) smooths the policy in
-  // time and in state, which keeps its gains finite.
+  // One actor pass over [s_t; s_{t+n}; s_t + e]: CAPS (Mysore et al. 2021) smooths the policy
+  // in time and in state, which keeps its gains finite. The temporal term compares pi(s_t)
+  // with pi(s_{t+n}), the batch's next_obs: with n-step returns that is n steps ahead (fewer
+  // where the episode ended), not Mysore et al.'s one step.
   std::vector<torch::Tensor> inputs{obs};
   if (cfg_.smooth_temporal > 0) inputs.push_back(next_obs);
   if (cfg_.smooth_spatial > 0) inputs.push_back(obs + column(perturb_, n, obs_dim_) / actor_->input_scale);
@@ -364,7 +241,8 @@ const float* Agent::actor_action_hand(const MlpNetImpl& actor, backprop::Trace& 
 
 double Agent::critic_gradients_hand(const pendulum::TransitionBatch& b, std::vector<double>* td_abs) {
   const auto n = static_cast<std::int64_t>(b.size);
-  // y = r + gamma^n (1 - terminated) Q'(s', pi'(s') [+ clipped noise]); TD3 takes the smaller Q'.
+  // y = r + gamma^n (1 - terminated) Q'(s_{t+n}, pi'(s_{t+n}) [+ clipped noise]), s_{t+n} the
+  // batch's next_obs; TD3 takes the smaller Q'.
   const float* pi_next = actor_action_hand(*actor_target_, target_actor_trace_, b.next_obs.data(), n);
   next_action_.assign(pi_next, pi_next + n);
   if (td3_ && cfg_.target_noise > 0) {
@@ -408,7 +286,7 @@ double Agent::actor_gradients_hand(const pendulum::TransitionBatch& b) {
   const auto n = static_cast<std::int64_t>(b.size);
   const std::int64_t d = obs_dim_;
   const bool temporal = cfg_.smooth_temporal > 0, spatial = cfg_.smooth_spatial > 0;
-  const std::int64_t blocks = 1 + temporal + spatial, m = blocks * n;  // actions: [s; s'; s + e]
+  const std::int64_t blocks = 1 + temporal + spatial, m = blocks * n;  // [s_t; s_{t+n}; s_t + e]
   const bool odd = actor_->odd;
   actor_obs_.resize(m * d);
   for (std::int64_t i = 0; i < n * d; ++i) {
@@ -418,7 +296,8 @@ double Agent::actor_gradients_hand(const pendulum::TransitionBatch& b) {
   }
   const float* a = actor_action_hand(*actor_, actor_trace_, actor_obs_.data(), m);
 
-  // L = -mean Q(s, pi(s)) + w_t mean (pi(s) - pi(s'))^2 + w_s mean (pi(s) - pi(s + e))^2.
+  // L = -mean Q(s_t, pi(s_t)) + w_t mean (pi(s_t) - pi(s_{t+n}))^2 + w_s mean (pi(s_t) - pi(s_t + e))^2,
+  // s_{t+n} the batch's next_obs (see actor_gradients_autograd).
   critic_input(actor_critic_trace_, b.obs.data(), a, n);
   const float* q = actor_critic_trace_.forward(*critic1_);
   double q_sum = 0.0;
@@ -462,54 +341,9 @@ double Agent::actor_gradients_hand(const pendulum::TransitionBatch& b) {
 
 void Agent::soft_update() {
   torch::NoGradGuard no_grad;
-  // lerp: target + tau * (online - target), one fused call over every tensor.
+  // lerp: target + tau * (online - target), one fused call over every floating tensor.
   torch::_foreach_lerp_(target_params_, online_params_, cfg_.tau);
-}
-
-void Agent::save(torch::serialize::OutputArchive& archive) const {
-  auto write_net = [&](const char* name, const MlpNet& net) {
-    torch::serialize::OutputArchive sub;
-    net->save(sub);
-    archive.write(name, sub);
-  };
-  write_net("actor", actor_);
-  write_net("actor_target", actor_target_);
-  write_net("critic1", critic1_);
-  write_net("critic1_target", critic1_target_);
-  if (td3_) {
-    write_net("critic2", critic2_);
-    write_net("critic2_target", critic2_target_);
-  }
-  torch::serialize::OutputArchive aopt, copt;
-  actor_opt_->save(aopt);
-  critic_opt_->save(copt);
-  archive.write("actor_opt", aopt);
-  archive.write("critic_opt", copt);
-  archive.write("updates", c10::IValue(updates_));
-}
-
-void Agent::load(torch::serialize::InputArchive& archive) {
-  auto read_net = [&](const char* name, MlpNet& net) {
-    torch::serialize::InputArchive sub;
-    archive.read(name, sub);
-    net->load(sub);
-  };
-  read_net("actor", actor_);
-  read_net("actor_target", actor_target_);
-  read_net("critic1", critic1_);
-  read_net("critic1_target", critic1_target_);
-  if (td3_) {
-    read_net("critic2", critic2_);
-    read_net("critic2_target", critic2_target_);
-  }
-  torch::serialize::InputArchive aopt, copt;
-  archive.read("actor_opt", aopt);
-  archive.read("critic_opt", copt);
-  actor_opt_->load(aopt);
-  critic_opt_->load(copt);
-  c10::IValue u;
-  archive.read("updates", u);
-  updates_ = u.toInt();
+  copy_into(online_counters_, target_counters_);
 }
 
 }  // namespace trainer

@@ -1,5 +1,6 @@
 // DDPG and TD3 agents on libtorch (thesis sections 2.7, 3.1-3.4; Lillicrap et al. 2016;
-// Fujimoto et al. 2018): actor and critic MLPs, target networks with soft updates, Adam.
+// Fujimoto et al. 2018): actor and critic networks (mlp_net.hpp), target networks with soft
+// updates, Adam (fused_adam.hpp).
 // This header includes torch: keep it out of files that do not need it.
 #pragma once
 
@@ -10,52 +11,13 @@
 
 #include "backprop.hpp"
 #include "config.hpp"
+#include "fused_adam.hpp"
+#include "mlp_net.hpp"
 #include "pendulum/learning/mlp.hpp"
 #include "pendulum/learning/replay_buffer.hpp"
 #include "pendulum/rng.hpp"
 
 namespace trainer {
-
-// Linear -> [LayerNorm | BatchNorm] -> activation per hidden layer; Linear [-> tanh] out.
-// Inputs are multiplied by the fixed buffer input_scale first.
-class MlpNetImpl : public torch::nn::Module {
- public:
-  MlpNetImpl(int in, const std::vector<int>& hidden, int out, const std::string& activation,
-             const std::string& normalization, bool tanh_output, torch::Tensor input_scale, bool odd = false);
-  torch::Tensor forward(torch::Tensor x);
-
-  // The same function as a core MLP (eval-mode batch norm folded into the affine maps).
-  pendulum::Mlp to_core() const;
-
-  std::vector<torch::nn::Linear> linears;
-  std::vector<torch::nn::LayerNorm> layer_norms;
-  std::vector<torch::nn::BatchNorm1d> batch_norms;
-  torch::Tensor input_scale;
-  pendulum::Activation activation;
-  bool tanh_output;
-  bool odd;  // forward(x) = (f(x) - f(-x)) / 2
-
- private:
-  torch::Tensor body(torch::Tensor x);
-};
-TORCH_MODULE(MlpNet);
-
-// Adam (Kingma & Ba 2015) with L2 weight decay, one fused multi-tensor kernel per step
-// (at::_fused_adam_, as torch.optim.Adam(fused=True)): the per-parameter op chain of
-// torch::optim::Adam costs more than the arithmetic for networks this small.
-class FusedAdam {
- public:
-  FusedAdam(std::vector<torch::Tensor> params, double lr, double weight_decay);
-  void step(const std::vector<torch::Tensor>& grads);  // one gradient per parameter, in order
-  void set_lr_factor(double f) { lr_factor_ = f; }  // multiplies the base learning rate
-  void save(torch::serialize::OutputArchive& archive) const;
-  void load(torch::serialize::InputArchive& archive);
-
- private:
-  std::vector<torch::Tensor> params_, exp_avgs_, exp_avg_sqs_, steps_;
-  double lr_, weight_decay_;
-  double lr_factor_ = 1.0;
-};
 
 struct UpdateStats {
   double critic_loss = 0.0;
@@ -101,8 +63,23 @@ class Agent {
   void set_backprop(Backprop how);  // hand_derived throws where it does not apply
 
   std::int64_t updates() const { return updates_; }
-  void save(torch::serialize::OutputArchive& archive) const;
-  void load(torch::serialize::InputArchive& archive);
+
+  // The networks, target networks, optimizer state and update count, for checkpoints
+  // (checkpoint.hpp).
+  template <class Visitor>
+  void visit(Visitor& v) {
+    v("actor", *actor_);
+    v("actor_target", *actor_target_);
+    v("critic1", *critic1_);
+    v("critic1_target", *critic1_target_);
+    if (td3_) {
+      v("critic2", *critic2_);
+      v("critic2_target", *critic2_target_);
+    }
+    actor_opt_->visit(v, "actor_opt");
+    critic_opt_->visit(v, "critic_opt");
+    v("updates", updates_);
+  }
 
  private:
   torch::Tensor critic_value(MlpNet& critic, const torch::Tensor& obs, const torch::Tensor& action);
@@ -123,7 +100,10 @@ class Agent {
   MlpNet actor_{nullptr}, actor_target_{nullptr};
   MlpNet critic1_{nullptr}, critic1_target_{nullptr}, critic2_{nullptr}, critic2_target_{nullptr};
   std::unique_ptr<FusedAdam> actor_opt_, critic_opt_;
-  std::vector<torch::Tensor> online_params_, target_params_, critic_params_;
+  // The networks' floating parameters and buffers, which the target networks follow by soft
+  // updates, and their integer buffers (batch norm's num_batches_tracked), which they copy.
+  std::vector<torch::Tensor> online_params_, target_params_, online_counters_, target_counters_;
+  std::vector<torch::Tensor> critic_params_;
   std::vector<torch::Tensor> critic_grads_, actor_grads_;
   std::vector<float> actor_scale_, critic_scale_;  // input scales, as the networks' input_scale
   Backprop backprop_ = Backprop::autograd;

@@ -29,6 +29,15 @@ def write_config(path, overrides=None):
     return path
 
 
+def kill_and_resume(train_exe, cfg, run_dir, kill_at):
+    """Trains cfg into run_dir, stopped at step kill_at as SIGKILL would, then resumes it."""
+    killed = run(train_exe, "--config", cfg, "--run-dir", run_dir, "--kill-at-step", kill_at)
+    assert killed.returncode == 137
+    resumed = run(train_exe, "--resume", run_dir)
+    assert resumed.returncode == 0, resumed.stderr
+    return resumed
+
+
 def records(run_dir):
     return [json.loads(line) for line in (run_dir / "log.jsonl").read_text().splitlines()]
 
@@ -84,10 +93,7 @@ def test_same_config_same_log(train_exe, smoke_run, tmp_path):
 def test_killed_run_resumes_to_the_same_result(train_exe, smoke_run, tmp_path, kill_at):
     run_dir, _ = smoke_run
     cfg = write_config(tmp_path / "cfg.json")
-    killed = run(train_exe, "--config", cfg, "--run-dir", tmp_path / "run", "--kill-at-step", kill_at)
-    assert killed.returncode == 137
-    resumed = run(train_exe, "--resume", tmp_path / "run")
-    assert resumed.returncode == 0, resumed.stderr
+    resumed = kill_and_resume(train_exe, cfg, tmp_path / "run", kill_at)
     assert "resuming" in resumed.stderr
     assert (tmp_path / "run" / "log.jsonl").read_bytes() == (run_dir / "log.jsonl").read_bytes()
     assert (tmp_path / "run" / "actor_last.txt").read_bytes() == (run_dir / "actor_last.txt").read_bytes()
@@ -100,14 +106,29 @@ def test_prioritized_nstep_td3_options_run(train_exe, tmp_path):
         "env": {"observe_torque": True},
         "train": {"total_steps": 2000},
     })
-    killed = run(train_exe, "--config", cfg, "--run-dir", tmp_path / "run", "--kill-at-step", 1500)
-    assert killed.returncode == 137
-    resumed = run(train_exe, "--resume", tmp_path / "run")
-    assert resumed.returncode == 0, resumed.stderr
+    kill_and_resume(train_exe, cfg, tmp_path / "run", 1500)
     straight = run(train_exe, "--config", cfg, "--run-dir", tmp_path / "straight")
     assert straight.returncode == 0, straight.stderr
     assert (tmp_path / "run" / "log.jsonl").read_bytes() == (tmp_path / "straight" / "log.jsonl").read_bytes()
     assert pc.load_mlp(str(tmp_path / "run" / "actor_last.txt")).input_dim == 3
+
+
+def test_batch_norm_agent_trains_exports_and_resumes(train_exe, tmp_path):
+    # Batch norm's integer buffer (num_batches_tracked) is copied into the target networks,
+    # not interpolated; the exported actor has the eval-mode statistics folded in.
+    cfg = write_config(tmp_path / "cfg.json", {
+        "agent": {"normalization": "batch", "algorithm": "td3"},
+        "train": {"total_steps": 2000},
+    })
+    straight = run(train_exe, "--config", cfg, "--run-dir", tmp_path / "straight")
+    assert straight.returncode == 0, straight.stderr
+    evals = [r for r in records(tmp_path / "straight") if r["type"] == "eval"]
+    assert [e["step"] for e in evals] == [1000, 2000] and evals[-1]["updates"] == 1500
+    actor = pc.load_mlp(str(tmp_path / "straight" / "actor_last.txt"))
+    assert actor.input_dim == 2 and actor.output_dim == 1 and actor.odd
+    kill_and_resume(train_exe, cfg, tmp_path / "run", 1500)
+    for name in ("log.jsonl", "actor_last.txt", "actor_best.txt"):
+        assert (tmp_path / "run" / name).read_bytes() == (tmp_path / "straight" / name).read_bytes(), name
 
 
 def _assert_clean_failure(result, *needles):
@@ -140,6 +161,38 @@ def test_bad_input_fails_with_one_line_and_touches_nothing(train_exe, tmp_path):
     _assert_clean_failure(run(train_exe, "--config", good, "--run-dir", existing), "already exists", "--overwrite")
     assert [p.name for p in existing.iterdir()] == ["keep.txt"]
     _assert_clean_failure(run(train_exe, "--resume", tmp_path / "nowhere"), "nowhere")
+
+
+def _tree(path):
+    return {str(p.relative_to(path)): (p.read_bytes() if p.is_file() else None) for p in sorted(path.rglob("*"))}
+
+
+def test_overwrite_replaces_a_run_directory_and_nothing_else(train_exe, smoke_run, tmp_path):
+    good = write_config(tmp_path / "good.json", {"train": {"total_steps": 1000}})
+    # Not run directories: no config.json, a config.json that is not JSON, one that lacks a section.
+    cases = {"plain": {"keep.txt": "mine", "sub/notes.txt": "also mine"},
+             "not_json": {"config.json": "{not json", "keep.txt": "mine"},
+             "partial": {"config.json": json.dumps({"env": {}, "agent": {}, "train": {}}), "keep.txt": "mine"},
+             "wrong_type": {"config.json": json.dumps({"env": {}, "agent": {}, "train": {}, "output": 1})}}
+    for name, files in cases.items():
+        d = tmp_path / name
+        for rel, text in files.items():
+            (d / rel).parent.mkdir(parents=True, exist_ok=True)
+            (d / rel).write_text(text)
+        before = _tree(d)
+        result = run(train_exe, "--config", good, "--run-dir", d, "--overwrite")
+        _assert_clean_failure(result, "not a run directory", str(d))
+        assert _tree(d) == before, name
+    # A real run directory is replaced: its old files are gone, the new run's are there.
+    import shutil
+    old = tmp_path / "old_run"
+    shutil.copytree(smoke_run[0], old)
+    (old / "stale.txt").write_text("from before")
+    result = run(train_exe, "--config", good, "--run-dir", old, "--overwrite")
+    assert result.returncode == 0, result.stderr
+    assert not (old / "stale.txt").exists()
+    assert json.loads((old / "config.json").read_text())["train"]["total_steps"] == 1000
+    assert [r["step"] for r in records(old) if r["type"] == "eval"] == [1000]
 
 
 def test_dump_config_prints_every_default(train_exe):

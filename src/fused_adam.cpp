@@ -1,0 +1,24 @@
+#include "fused_adam.hpp"
+
+#include <utility>
+
+namespace trainer {
+
+FusedAdam::FusedAdam(std::vector<torch::Tensor> params, double lr, double weight_decay)
+    : params_(std::move(params)), lr_(lr), weight_decay_(weight_decay) {
+  for (const auto& p : params_) {
+    exp_avgs_.push_back(torch::zeros_like(p));
+    exp_avg_sqs_.push_back(torch::zeros_like(p));
+    steps_.push_back(torch::zeros({}, torch::kFloat));
+  }
+}
+
+void FusedAdam::step(const std::vector<torch::Tensor>& grads) {
+  TORCH_CHECK(grads.size() == params_.size(), "one gradient per parameter");
+  torch::NoGradGuard no_grad;
+  torch::_foreach_add_(steps_, 1);
+  at::_fused_adam_(params_, grads, exp_avgs_, exp_avg_sqs_, {}, steps_, lr_ * lr_factor_, 0.9, 0.999, weight_decay_, 1e-8,
+                   /*amsgrad=*/false, /*maximize=*/false);
+}
+
+}  // namespace trainer
