@@ -6,6 +6,7 @@ find_package(nlohmann_json 3 REQUIRED)
 add_library(trainer_config STATIC config.cpp atomic_file.cpp run_directory.cpp)
 target_include_directories(trainer_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(trainer_config PUBLIC pendulum nlohmann_json::nlohmann_json)
+target_compile_definitions(trainer_config PRIVATE PENDULUM_PRESET_DIR="${PROJECT_SOURCE_DIR}/configs/presets")
 
 # Locate torch/share/cmake without importing torch (a CUDA wheel will not import on a machine
 # without the CUDA libraries, but its CPU library links and runs).

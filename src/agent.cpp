@@ -35,8 +35,14 @@ torch::Tensor column(const std::vector<float>& v, std::int64_t n, std::int64_t w
 }  // namespace
 
 Agent::Agent(const Config& config, int obs_dim) : cfg_(config.agent), obs_dim_(obs_dim), td3_(cfg_.algorithm == "td3") {
+  // The observation's layout (pendulum::SensoryChannel): theta, omega [, tau(t-1)] [, a(t-d) .. a(t-1)].
   std::vector<float> scale{static_cast<float>(cfg_.obs_scale_theta), static_cast<float>(cfg_.obs_scale_omega)};
-  if (obs_dim == 3) scale.push_back(static_cast<float>(cfg_.obs_scale_tau));
+  if (config.env.observe_torque) scale.push_back(static_cast<float>(cfg_.obs_scale_tau));
+  if (config.env.observe_efference) scale.resize(scale.size() + config.env.delay_steps(), static_cast<float>(cfg_.obs_scale_action));
+  if (static_cast<int>(scale.size()) != obs_dim) {
+    throw std::invalid_argument("agent: the observation has " + std::to_string(obs_dim) + " entries, the env config " +
+                                std::to_string(scale.size()));
+  }
   const auto obs_scale = torch::tensor(scale);
   const auto critic_scale = torch::cat({obs_scale, torch::ones({1})});
   auto make_actor = [&] {

@@ -129,10 +129,7 @@ void derived(V& v, const std::string& key, T value, Set&& set) {
 // Every field of pendulum::State: the one place to extend when State gains a field.
 template <class V>
 void visit_state(V& v, const std::string& prefix, pendulum::State& s) {
-  v(prefix + "_theta", s.theta);
-  v(prefix + "_omega", s.omega);
-  v(prefix + "_tau", s.tau);
-  v(prefix + "_step", s.step);
+  pendulum::for_each_state([&](const char* name, auto member, const char*) { v(prefix + "_" + name, s.*member); });
 }
 
 // An environment: its state and its noise stream.

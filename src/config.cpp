@@ -1,6 +1,8 @@
 #include "config.hpp"
 
 #include <algorithm>
+#include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -47,6 +49,7 @@ void agent_fields(F&& f) {
   f("obs_scale_theta", &AgentConfig::obs_scale_theta);
   f("obs_scale_omega", &AgentConfig::obs_scale_omega);
   f("obs_scale_tau", &AgentConfig::obs_scale_tau);
+  f("obs_scale_action", &AgentConfig::obs_scale_action);
   f("reward_scale", &AgentConfig::reward_scale);
   f("termination_penalty", &AgentConfig::termination_penalty);
   f("alive_bonus", &AgentConfig::alive_bonus);
@@ -62,6 +65,9 @@ void train_fields(F&& f) {
   f("eval_episodes", &TrainConfig::eval_episodes);
   f("eval_seconds", &TrainConfig::eval_seconds);
   f("eval_seed", &TrainConfig::eval_seed);
+  f("reference_kp", &TrainConfig::reference_kp);
+  f("reference_kd", &TrainConfig::reference_kd);
+  f("reference_ki", &TrainConfig::reference_ki);
   f("checkpoint_every", &TrainConfig::checkpoint_every);
   f("seed", &TrainConfig::seed);
   f("threads", &TrainConfig::threads);
@@ -75,7 +81,7 @@ void output_fields(F&& f) {
 
 template <class F>
 void env_fields(F&& f) {
-  pendulum::for_each_field([&](const char* name, auto member, const char*) { f(name, member); });
+  pendulum::for_each_field([&](const char* name, auto member, const char*, const pendulum::Range&) { f(name, member); });
 }
 
 std::size_t edit_distance(const std::string& a, const std::string& b) {
@@ -188,14 +194,59 @@ bool one_of(const std::string& v, std::initializer_list<const char*> options) {
 
 }  // namespace
 
+std::vector<std::string> preset_dirs() {
+  std::vector<std::string> dirs;
+  if (const char* env = std::getenv("PENDULUM_PRESETS")) {
+    std::stringstream ss(env);
+    for (std::string d; std::getline(ss, d, ':');)
+      if (!d.empty()) dirs.push_back(d);
+  }
+  dirs.emplace_back(PENDULUM_PRESET_DIR);
+  return dirs;
+}
+
+std::pair<std::string, nlohmann::json> load_preset(const std::string& name, const std::string& source) {
+  std::vector<std::string> known;
+  for (const auto& dir : preset_dirs()) {
+    const std::filesystem::path path = std::filesystem::path(dir) / (name + ".json");
+    if (std::filesystem::is_regular_file(path)) {
+      std::ifstream in(path);
+      json data;
+      try {
+        data = json::parse(in);
+      } catch (const json::parse_error& e) {
+        throw ConfigError("preset " + path.string() + ": not valid JSON (" + std::string(e.what()) + ")");
+      }
+      if (!data.is_object() || !data.contains("env") || !data["env"].is_object()) {
+        throw ConfigError("preset " + path.string() + ": must be an object with an 'env' object");
+      }
+      for (auto it = data.begin(); it != data.end(); ++it) {
+        if (it.key() != "env" && it.key() != "description") {
+          throw ConfigError("preset " + path.string() + ": unknown key '" + it.key() + "' (known: description, env)");
+        }
+      }
+      return {path.string(), data["env"]};
+    }
+    if (std::filesystem::is_directory(dir)) {
+      for (const auto& entry : std::filesystem::directory_iterator(dir))
+        if (entry.path().extension() == ".json") known.push_back(entry.path().stem().string());
+    }
+  }
+  std::sort(known.begin(), known.end());
+  std::string list;
+  for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
+  throw ConfigError("config " + source + ": unknown preset 'env.preset' = \"" + name + "\"" + suggestion(name, known) +
+                    " (presets: " + (list.empty() ? "none found" : list) + ")");
+}
+
 void validate(const Config& c) {
   try {
     pendulum::validate(c.env);
-  } catch (const std::invalid_argument& e) {
+  } catch (const pendulum::ParamError& e) {
     std::string msg = e.what();  // "invalid parameter 'mass' = ...": qualify the key
-    const auto q = msg.find('\'');
-    if (q != std::string::npos) msg.insert(q + 1, "env.");
-    throw ConfigError("config: " + msg);
+    const std::string quoted = "'" + e.field() + "'";
+    const auto q = msg.find(quoted);
+    throw ConfigError("config: " + (q == std::string::npos ? msg : msg.replace(q, quoted.size(), "'env." + e.field() + "'")));
   }
   const AgentConfig& a = c.agent;
   require(one_of(a.algorithm, {"ddpg", "td3"}), "agent.algorithm", "\"ddpg\" or \"td3\", got \"" + a.algorithm + "\"");
@@ -239,6 +290,7 @@ void validate(const Config& c) {
   require(positive(a.obs_scale_theta), "agent.obs_scale_theta", "> 0");
   require(positive(a.obs_scale_omega), "agent.obs_scale_omega", "> 0");
   require(positive(a.obs_scale_tau), "agent.obs_scale_tau", "> 0");
+  require(positive(a.obs_scale_action), "agent.obs_scale_action", "> 0");
   require(positive(a.reward_scale), "agent.reward_scale", "> 0");
   require(nonneg(a.termination_penalty), "agent.termination_penalty", ">= 0");
   require(std::isfinite(a.alive_bonus), "agent.alive_bonus", "finite");
@@ -252,6 +304,10 @@ void validate(const Config& c) {
   require(std::isfinite(t.eval_seconds) && t.eval_seconds > 5.0 && t.eval_seconds <= 3600, "train.eval_seconds",
           "in (5, 3600] s (the first 5 s are a transient)");
   require(t.eval_seed >= 0, "train.eval_seed", ">= 0");
+  for (const auto& [key, gain] : {std::pair{"train.reference_kp", t.reference_kp}, std::pair{"train.reference_kd", t.reference_kd},
+                                  std::pair{"train.reference_ki", t.reference_ki}}) {
+    require(std::isfinite(gain), key, "finite");
+  }
   require(t.checkpoint_every >= 0, "train.checkpoint_every", ">= 0");
   require(t.seed >= 0, "train.seed", ">= 0");
   require(t.threads >= 1 && t.threads <= 256, "train.threads", "between 1 and 256");
@@ -275,7 +331,17 @@ Config parse_config(const std::string& text, const std::string& source) {
                         suggestion(it.key(), sections) + " (sections: env, agent, train, output)");
     }
   }
-  if (j.contains("env")) read_section(j["env"], "env", c.env, [](auto&& f) { env_fields(f); }, reader);
+  if (j.contains("env")) {
+    json env = j["env"];
+    if (env.is_object() && env.contains("preset")) {
+      // The preset's values first, then the config's own: a preset is a named base.
+      if (!env["preset"].is_string()) reader.fail("env.preset", "must be a preset name, got " + env["preset"].dump());
+      const auto [path, preset] = load_preset(env["preset"].get<std::string>(), source);
+      read_section(preset, "env", c.env, [](auto&& f) { env_fields(f); }, Reader{"preset " + path});
+      env.erase("preset");
+    }
+    read_section(env, "env", c.env, [](auto&& f) { env_fields(f); }, reader);
+  }
   if (j.contains("agent")) read_section(j["agent"], "agent", c.agent, [](auto&& f) { agent_fields(f); }, reader);
   if (j.contains("train")) read_section(j["train"], "train", c.train, [](auto&& f) { train_fields(f); }, reader);
   if (j.contains("output")) {

@@ -6,7 +6,10 @@
 #include <cstdint>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "pendulum/model/params.hpp"
 
@@ -48,6 +51,7 @@ struct AgentConfig {
   double obs_scale_theta = 10.0;             // network input = theta * this, 1/rad
   double obs_scale_omega = 2.0;              // network input = omega * this, s/rad
   double obs_scale_tau = 0.01;               // network input = tau(t-1) * this (observe_torque), 1/(N m)
+  double obs_scale_action = 10.0;            // network input = a(t-k) * this (observe_efference), dimensionless
   double reward_scale = 3000.0;              // training reward = this * shaped reward, dimensionless
   double termination_penalty = 0.0;          // subtracted from the reward of a falling step, reward units
   double alive_bonus = 0.0;                  // added to the reward of every step, reward units
@@ -62,6 +66,9 @@ struct TrainConfig {
   int eval_episodes = 5;                // episodes per evaluation, episodes
   double eval_seconds = 60.0;           // length of an evaluation episode, s
   std::int64_t eval_seed = 1000000;     // evaluation episode i uses seed eval_seed + i
+  double reference_kp = 1.3;            // classical reference controller's proportional gain, m g l / rad
+  double reference_kd = 0.3;            // its derivative gain, m g l s / rad
+  double reference_ki = 0.0;            // its integral gain, m g l / (rad s)
   std::int64_t checkpoint_every = 10000;  // env steps between checkpoints, steps (0 = only at the end)
   std::int64_t seed = 0;                // seeds the networks, the environment and the replay sampling
   int threads = 1;                      // torch intra-op threads
@@ -84,7 +91,14 @@ struct ConfigError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// Defaults overridden by the JSON text; `source` names the file in messages.
+// Where presets (NAME.json: {"description", "env"}) are looked for: $PENDULUM_PRESETS
+// (':'-separated), then the source tree's configs/presets.
+std::vector<std::string> preset_dirs();
+// The env object of preset `name` and the file it came from; ConfigError naming `source`.
+std::pair<std::string, nlohmann::json> load_preset(const std::string& name, const std::string& source);
+
+// Defaults overridden by the JSON text ("env": {"preset": NAME, ...} starts env from a
+// preset); `source` names the file in messages.
 Config parse_config(const std::string& json_text, const std::string& source);
 Config load_config(const std::string& path);
 std::string config_to_json(const Config& c);  // the full resolved config, pretty-printed

@@ -23,7 +23,7 @@ EvalResult evaluate(const pendulum::Params& params, Policy&& policy, int episode
     pendulum::Rng rng(static_cast<std::uint64_t>(eval_seed + e));
     const pendulum::State initial = model.initial_state(rng);
     const pendulum::Trajectory tr = pendulum::simulate(model, policy, n_steps, initial, rng);
-    for (double rew : tr.reward) cost -= rew;
+    for (const auto& row : tr.rows) cost -= row.outcome.reward;
     steps += static_cast<long>(tr.size());
     if (tr.terminated) {
       falls_time += tr.size() * params.dt;
@@ -32,12 +32,13 @@ EvalResult evaluate(const pendulum::Params& params, Policy&& policy, int episode
     ++survived;
     double mean = 0.0, path = 0.0;
     const int n = static_cast<int>(tr.size()) - skip;
-    for (int k = skip; k < static_cast<int>(tr.size()); ++k) mean += tr.cop[k];
+    auto cop = [&](int k) { return tr.rows[static_cast<std::size_t>(k)].outcome.cop; };
+    for (int k = skip; k < static_cast<int>(tr.size()); ++k) mean += cop(k);
     mean /= n;
     double ss = 0.0;
     for (int k = skip; k < static_cast<int>(tr.size()); ++k) {
-      ss += (tr.cop[k] - mean) * (tr.cop[k] - mean);
-      if (k > skip) path += std::abs(tr.cop[k] - tr.cop[k - 1]);
+      ss += (cop(k) - mean) * (cop(k) - mean);
+      if (k > skip) path += std::abs(cop(k) - cop(k - 1));
     }
     r.cop_rms_mm += 1e3 * std::sqrt(ss / n);
     r.cop_velocity_mm_s += 1e3 * path / (n * params.dt);
@@ -59,10 +60,17 @@ EvalResult evaluate_mlp(const pendulum::Params& params, const pendulum::Mlp& pol
   return evaluate(params, pendulum::MlpPolicy{&policy}, episodes, seconds, eval_seed);
 }
 
-EvalResult evaluate_pd(const pendulum::Params& params, int episodes, double seconds, std::int64_t eval_seed) {
+EvalResult evaluate_classical(const pendulum::Params& params, const ClassicalGains& gains, int episodes, double seconds,
+                              std::int64_t eval_seed) {
   const double mgl = params.mass * params.gravity * params.length;
-  return evaluate(params, pendulum::LinearFeedbackPolicy{1.3 * mgl, 0.3 * mgl, params.tau_max}, episodes, seconds,
-                  eval_seed);
+  // A fresh controller per episode: its integral starts at zero.
+  auto policy = [&, controller = pendulum::ClassicalController(gains.kp * mgl, gains.kd * mgl, gains.ki * mgl,
+                                                                params.tau_max, params.dt)](
+                    const double* obs, int step, double* action) mutable {
+    if (step == 0) controller.reset();
+    controller(obs, step, action);
+  };
+  return evaluate(params, policy, episodes, seconds, eval_seed);
 }
 
 }  // namespace trainer

@@ -31,7 +31,14 @@ void visit_eval(Visitor& v, const std::string& prefix, EvalResult& e) {
 // Episodes of eval_seconds from seeds eval_seed .. eval_seed + episodes - 1.
 EvalResult evaluate_mlp(const pendulum::Params& params, const pendulum::Mlp& policy, int episodes, double seconds,
                         std::int64_t eval_seed);
-// The PD reference, kp = 1.3 m g l, kd = 0.3 m g l s.
-EvalResult evaluate_pd(const pendulum::Params& params, int episodes, double seconds, std::int64_t eval_seed);
+// Gains of the classical controller (pendulum::ClassicalController) in units of m g l.
+struct ClassicalGains {
+  double kp;  // m g l / rad
+  double kd;  // m g l s / rad
+  double ki;  // m g l / (rad s)
+};
+// The classical controller on the same model and noise.
+EvalResult evaluate_classical(const pendulum::Params& params, const ClassicalGains& gains, int episodes, double seconds,
+                              std::int64_t eval_seed);
 
 }  // namespace trainer

@@ -104,7 +104,8 @@ class Trainer {
         nstep_(c.agent.n_step, c.agent.gamma),
         explore_rng_(static_cast<std::uint64_t>(c.train.seed) * 0x9E3779B97F4A7C15ULL + 1),
         replay_rng_(static_cast<std::uint64_t>(c.train.seed) * 0x9E3779B97F4A7C15ULL + 2),
-        noise_{c.agent.exploration == "ou", c.agent.exploration_sigma, c.agent.ou_theta, c.agent.ou_dt} {}
+        noise_{c.agent.exploration == "ou", c.agent.exploration_sigma, c.agent.ou_theta, c.agent.ou_dt},
+        obs_(env_.observation()) {}
 
   int run() {
     const bool resumed = opt_.resume && fs::exists(dir_ / "checkpoint.pt");
@@ -123,15 +124,17 @@ class Trainer {
     const auto& t = cfg_.train;
     if (!resumed) {
       obs_ = env_.reset(static_cast<std::uint64_t>(t.seed));
-      pd_ = evaluate_pd(cfg_.env, t.eval_episodes, t.eval_seconds, t.eval_seed);
+      const ClassicalGains gains{t.reference_kp, t.reference_kd, t.reference_ki};
+      pd_ = evaluate_classical(cfg_.env, gains, t.eval_episodes, t.eval_seconds, t.eval_seed);
       ordered_json ref{{"type", "reference"},
-                       {"controller", "pd"},
-                       {"kp_over_mgl", 1.3},
-                       {"kd_over_mgl_s", 0.3},
-                       {"survival", pd_.survival},
+                       {"controller", gains.ki == 0.0 ? "pd" : "pid"},
+                       {"kp_over_mgl", gains.kp},
+                       {"kd_over_mgl_s", gains.kd}};
+      if (gains.ki != 0.0) ref["ki_over_mgl_per_s"] = gains.ki;
+      ref.update(ordered_json{{"survival", pd_.survival},
                        {"mean_cost", round_sig(pd_.mean_cost)},
                        {"cop_rms_mm", round_sig(pd_.cop_rms_mm)},
-                       {"cop_velocity_mm_s", round_sig(pd_.cop_velocity_mm_s)}};
+                       {"cop_velocity_mm_s", round_sig(pd_.cop_velocity_mm_s)}});
       log_.write(ref);
     }
     std::signal(SIGINT, on_interrupt);
@@ -189,7 +192,7 @@ class Trainer {
       action = std::clamp(policy_.forward_scalar(obs_.data()) + noise_.sample(explore_rng_), -1.0, 1.0);
     }
     if (!std::isfinite(action)) throw NonFiniteError("non-finite action");
-    const pendulum::StepResult r = env_.step(action);
+    const pendulum::StepResult& r = env_.step(action);
     const auto& out = r.outcome;
     const auto& a = cfg_.agent;
     const double shaped = out.reward + a.alive_bonus - (out.terminated ? a.termination_penalty : 0.0);
