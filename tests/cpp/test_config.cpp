@@ -58,3 +58,25 @@ TEST_CASE("config errors name the key and suggest near misses", "[config]") {
   CHECK_THAT(error_of("[1, 2]"), Catch::Contains("top level"));
   CHECK_THROWS_WITH(load_config("/nonexistent/cfg.json"), Catch::Contains("/nonexistent/cfg.json"));
 }
+
+TEST_CASE("env presets are a named base that the config's own values override", "[config]") {
+  const Config c = parse_config(R"({"env": {"preset": "delayed", "sensory_delay": 0.1}})", "cfg.json");
+  CHECK(c.env.muscle_time_constant == 0.1);  // from configs/presets/delayed.json
+  CHECK(c.env.slow_disturbance == 0.3);
+  CHECK(c.env.sensory_delay == 0.1);  // the config's own value wins
+  const Config thesis = parse_config(R"({"env": {"preset": "thesis"}})", "cfg.json");
+  CHECK(config_to_json(thesis) == config_to_json(parse_config("{}", "cfg.json")));
+  CHECK_THAT(error_of(R"({"env": {"preset": "delaied"}})"),
+             Catch::Contains("unknown preset") && Catch::Contains("did you mean 'delayed'"));
+  CHECK_THAT(error_of(R"({"env": {"preset": 3}})"), Catch::Contains("'env.preset'"));
+  CHECK_THAT(error_of(R"({"env": {"preset": "delayed", "sensory_delay": -1}})"),
+             Catch::Contains("'env.sensory_delay'"));
+}
+
+TEST_CASE("the classical reference's gains are part of the train section", "[config]") {
+  const Config c = parse_config(R"({"train": {"reference_kp": 1.4, "reference_kd": 0.65, "reference_ki": 0.1}})",
+                                "cfg.json");
+  CHECK(c.train.reference_kp == 1.4);
+  CHECK(c.train.reference_ki == 0.1);
+  CHECK(parse_config("{}", "cfg.json").train.reference_kp == 1.3);
+}

@@ -246,3 +246,24 @@ def test_sigterm_saves_a_checkpoint_that_resumes(train_exe, smoke_run, tmp_path)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130 and "checkpoint saved" in err
     assert (tmp_path / "run" / "checkpoint.pt").is_file()
+
+
+def test_delayed_model_with_efference_copy_trains_and_resumes(train_exe, tmp_path):
+    cfg = write_config(tmp_path / "cfg.json", {
+        "env": {"preset": "delayed", "observe_efference": True, "sensory_noise_theta": 1e-4},
+        "train": {"total_steps": 2000, "reference_kp": 1.4, "reference_kd": 0.65, "reference_ki": 0.05},
+    })
+    run_dir, straight = tmp_path / "run", tmp_path / "straight"
+    kill_and_resume(train_exe, cfg, run_dir, 1500)
+    result = run(train_exe, "--config", cfg, "--run-dir", straight)
+    assert result.returncode == 0, result.stderr
+    assert (run_dir / "log.jsonl").read_bytes() == (straight / "log.jsonl").read_bytes()
+    assert (run_dir / "actor_last.txt").read_bytes() == (straight / "actor_last.txt").read_bytes()
+    ref = records(run_dir)[0]
+    assert ref["controller"] == "pid" and ref["ki_over_mgl_per_s"] == 0.05 and ref["survival"] == 1.0
+    resolved = json.loads((run_dir / "config.json").read_text())
+    assert "preset" not in resolved["env"] and resolved["env"]["muscle_time_constant"] == 0.1
+    actor = pc.load_mlp(str(run_dir / "actor_last.txt"))
+    assert actor.input_dim == 2 + 15
+    tr = pc.simulate(pc.params_from_dict(resolved["env"]), policy=actor, duration=2.0)
+    assert len(tr.t) > 0
