@@ -24,8 +24,10 @@ target_include_directories(pendulum INTERFACE
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_link_libraries(pendulum INTERFACE Eigen3::Eigen)
 target_compile_features(pendulum INTERFACE cxx_std_17)
-# sin/log/sqrt need not set errno: lets the compiler inline sqrt in the step.
-target_compile_options(pendulum INTERFACE $<$<CXX_COMPILER_ID:GNU,Clang>:-fno-math-errno>)
+# sin/log/sqrt need not set errno: lets the compiler inline sqrt in the step. No FMA
+# contraction: a*b + c is rounded twice on every machine, so a seed's trajectory does not
+# depend on whether the target has FMA (x86-64's baseline has none; aarch64 would contract).
+target_compile_options(pendulum INTERFACE $<$<CXX_COMPILER_ID:GNU,Clang>:-fno-math-errno -ffp-contract=off>)
 
 if(PENDULUM_BUILD_TRAINER)
   add_subdirectory(src)

@@ -29,7 +29,8 @@ const char* kUsage =
     "  --overwrite     replace an existing run directory (one that holds the config.json\n"
     "                  train writes); any other non-empty directory is left alone\n"
     "  --resume DIR    continue a killed or interrupted run from its last checkpoint\n"
-    "  --dump-config   print the full default config and exit\n";
+    "  --dump-config   print the full default config and exit; with --config FILE, that\n"
+    "                  config resolved (presets applied, defaults filled in)\n";
 
 int usage_error(const std::string& msg) {
   std::cerr << "error: " << msg << " (see train --help)\n";
@@ -76,8 +77,17 @@ int main(int argc, char** argv) {
     }
   }
   if (dump) {
-    std::cout << trainer::config_to_json(trainer::Config{});
-    return 0;
+    if (config_path.empty()) {
+      std::cout << trainer::config_to_json(trainer::Config{});
+      return 0;
+    }
+    try {  // the given config resolved: presets applied, every default filled in
+      std::cout << trainer::config_to_json(trainer::load_config(config_path));
+      return 0;
+    } catch (const trainer::ConfigError& e) {
+      std::cerr << "error: " << e.what() << "\n";
+      return 2;
+    }
   }
 
   trainer::Config config;

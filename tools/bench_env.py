@@ -2,11 +2,15 @@
 """Environment throughput from Python, side by side with a plain-Python implementation
 of the same model (shared/spec/model.md), all driven by the PD reference controller.
 
+Also the classical controller's closed-loop simulation on the delayed model, against the same
+loop in plain Python.
+
 Usage: python tools/bench_env.py [--seconds 2] [--num-envs 1024] [--json out.json]"""
 
 from __future__ import annotations
 
 import argparse
+import collections
 import json
 import math
 import platform
@@ -59,6 +63,41 @@ class PurePythonStance:
         terminated = abs(self.theta) > p.theta_max
         truncated = self.steps >= p.max_steps
         return (self.theta, self.omega), reward, terminated, truncated, {"cop": cop}
+
+
+def pure_python_delayed_pid(p: pc.Params, kp: float, kd: float, ki: float, n: int, seed: int = 0) -> list[float]:
+    """The classical controller on the delayed model (spec "Sensory feedback and slow
+    disturbance") in plain Python: what a fit would run without the core. Returns the COP."""
+    rng = random.Random(seed)
+    env = PurePythonStance(p, seed)
+    lam = 1 - math.exp(-p.dt / p.muscle_time_constant) if p.muscle_time_constant > 0 else p.filter_factor
+    r = math.exp(-p.dt / p.slow_time_constant)
+    gain = p.slow_disturbance * math.sqrt(1 - r * r)
+    d = p.delay_steps
+    th, om = env.reset()
+    seen = collections.deque([(th, om)] * d)
+    z, tau_prev, integral, cop = p.slow_disturbance * rng.gauss(0, 1), 0.0, 0.0, []
+    m, g, l, b, k = p.mass, p.gravity, p.length, p.damping, p.stiffness
+    for _ in range(n):
+        y_th, y_om = seen[0] if d else (th, om)
+        y_th += p.sensory_noise_theta * rng.gauss(0, 1)
+        y_om += p.sensory_noise_omega * rng.gauss(0, 1)
+        integral += y_th * p.dt
+        a = max(-1.0, min(1.0, (-kp * y_th - kd * y_om - ki * integral) / p.tau_max))
+        z = r * z + gain * rng.gauss(0, 1)
+        tau = lam * (p.tau_max * a + p.noise_amplitude * rng.gauss(0, 1) + z) + (1 - lam) * tau_prev
+        cop.append(-(tau - b * om - k * th) / (m * g))
+        if d:
+            seen.popleft()
+            seen.append((th, om))
+        dt, h = p.dt, 0.5 * p.dt
+        k1t, k1w = om, env._acc(th, om, tau)
+        k2t, k2w = om + h * k1w, env._acc(th + h * k1t, om + h * k1w, tau)
+        k3t, k3w = om + h * k2w, env._acc(th + h * k2t, om + h * k2w, tau)
+        k4t, k4w = om + dt * k3w, env._acc(th + dt * k3t, om + dt * k3w, tau)
+        th, om = th + dt / 6 * (k1t + 2 * k2t + 2 * k3t + k4t), om + dt / 6 * (k1w + 2 * k2w + 2 * k3w + k4w)
+        tau_prev = tau
+    return cop
 
 
 def rate(fn, seconds: float) -> float:
@@ -116,6 +155,24 @@ def main() -> None:
             pc.simulate(p, policy=pd, n_steps=n, seed=seed, stop_on_fall=False)
         return 20 * n
 
+    # The classical controller on the delayed model (configs/presets/delayed.json, with sensory
+    # noise): what the fits of the next issue call again and again.
+    q = pc.make_params(preset="delayed", sensory_noise_theta=2e-4, sensory_noise_omega=1e-3, max_steps=10**9)
+    pid = pc.ClassicalController.relative(q, 1.2, 0.35, 0.05)
+
+    def pure_python_pid():
+        pure_python_delayed_pid(q, pid.kp, pid.kd, pid.ki, 1000)
+        return 1000
+
+    def core_simulate_pid():
+        for seed in range(20):
+            pc.simulate(q, policy=pid, n_steps=6000, seed=seed, stop_on_fall=False)
+        return 20 * 6000
+
+    pid_results = {
+        "pure_python_delayed_pid": rate(pure_python_pid, args.seconds),
+        "core_simulate_delayed_pid_60s": rate(core_simulate_pid, args.seconds),
+    }
     results = {
         "pure_python_env": rate(pure_python, args.seconds),
         "core_env_from_python": rate(core_single, args.seconds),
@@ -127,9 +184,12 @@ def main() -> None:
     print(f"{'case':32s} {'steps/s':>14s} {'vs pure Python':>15s}")
     for name, r in results.items():
         print(f"{name:32s} {r:14,.0f} {r / base:14.1f}x")
+    print("classical controller (PID), 150 ms delay, sensory noise, slow disturbance:")
+    for name, r in pid_results.items():
+        print(f"{name:32s} {r:14,.0f} {r / pid_results['pure_python_delayed_pid']:14.1f}x")
     if args.json:
         with open(args.json, "w") as f:
-            json.dump(results, f, indent=2)
+            json.dump({**results, **pid_results}, f, indent=2)
 
 
 if __name__ == "__main__":

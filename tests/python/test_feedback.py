@@ -117,3 +117,18 @@ def test_gym_env_takes_a_preset_and_reports_every_signal():
     assert env.observation_space.contains(obs)
     thesis = gymnasium.make("Inverted_Pendulum-v0")
     assert pc.params_to_dict(thesis.unwrapped.params) == pc.params_to_dict(pc.make_params(preset="thesis"))
+
+
+def test_tuned_classical_gains_are_a_local_optimum_of_the_evaluation_cost():
+    from pendulum_core.classical import evaluate, tune_gains
+    p = pc.make_params(preset="delayed")
+    seeds, seconds = range(1000000, 1000003), 20.0
+    tuned = tune_gains(p, seeds=seeds, seconds=seconds)
+    assert tuned.cost.survival == 1.0 and 0 < tuned.grid_survived < tuned.grid_size
+    # No worse than the thesis's PD reference gains (if they stand at all) or any nearby gains.
+    pd = evaluate(p, pc.pd_reference(p), seeds=seeds, seconds=seconds)
+    assert pd.survival < 1 or tuned.cost.mean_cost <= pd.mean_cost
+    for dkp, dkd in [(0.03, 0), (-0.03, 0), (0, 0.03), (0, -0.03)]:
+        near = evaluate(p, pc.ClassicalController.relative(p, tuned.kp + dkp, tuned.kd + dkd), seeds=seeds,
+                        seconds=seconds)
+        assert near.survival < 1 or near.mean_cost >= tuned.cost.mean_cost * (1 - 1e-9)
