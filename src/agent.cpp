@@ -34,7 +34,11 @@ torch::Tensor column(const std::vector<float>& v, std::int64_t n, std::int64_t w
 
 }  // namespace
 
-Agent::Agent(const Config& config, int obs_dim) : cfg_(config.agent), obs_dim_(obs_dim), td3_(cfg_.algorithm == "td3") {
+Agent::Agent(const Config& config, int obs_dim)
+    : cfg_(config.agent),
+      obs_dim_(obs_dim + (config.agent.critic_state ? kPrivilegedDim : 0)),
+      actor_dim_(obs_dim),
+      td3_(cfg_.algorithm == "td3") {
   // The observation's layout (pendulum::SensoryChannel): theta, omega [, tau(t-1)] [, a(t-d) .. a(t-1)].
   std::vector<float> scale{static_cast<float>(cfg_.obs_scale_theta), static_cast<float>(cfg_.obs_scale_omega)};
   if (config.env.observe_torque) scale.push_back(static_cast<float>(cfg_.obs_scale_tau));
@@ -43,14 +47,21 @@ Agent::Agent(const Config& config, int obs_dim) : cfg_(config.agent), obs_dim_(o
     throw std::invalid_argument("agent: the observation has " + std::to_string(obs_dim) + " entries, the env config " +
                                 std::to_string(scale.size()));
   }
+  std::vector<float> critic_scale_values = scale;
+  if (cfg_.critic_state) {  // privileged_state: theta, omega, tau, z
+    for (double v : {cfg_.obs_scale_theta, cfg_.obs_scale_omega, cfg_.obs_scale_tau, cfg_.obs_scale_tau}) {
+      critic_scale_values.push_back(static_cast<float>(v));
+    }
+  }
+  critic_scale_values.push_back(1.0f);  // the action
   const auto obs_scale = torch::tensor(scale);
-  const auto critic_scale = torch::cat({obs_scale, torch::ones({1})});
+  const auto critic_scale = torch::tensor(critic_scale_values);
   auto make_actor = [&] {
-    return MlpNet(obs_dim, cfg_.actor_hidden, 1, cfg_.activation, cfg_.normalization, true, obs_scale,
+    return MlpNet(actor_dim_, cfg_.actor_hidden, 1, cfg_.activation, cfg_.normalization, true, obs_scale,
                   cfg_.odd_actor);
   };
   auto make_critic = [&] {
-    return MlpNet(obs_dim + 1, cfg_.critic_hidden, 1, cfg_.activation, cfg_.normalization, false, critic_scale);
+    return MlpNet(obs_dim_ + 1, cfg_.critic_hidden, 1, cfg_.activation, cfg_.normalization, false, critic_scale);
   };
   actor_ = make_actor();
   actor_target_ = make_actor();
@@ -77,8 +88,7 @@ Agent::Agent(const Config& config, int obs_dim) : cfg_(config.agent), obs_dim_(o
   copy_into(online_counters_, target_counters_);
   for (auto& net : target) net->eval();
   actor_scale_ = scale;
-  critic_scale_ = scale;
-  critic_scale_.push_back(1.0f);
+  critic_scale_ = critic_scale_values;
   backprop_ = hand_derived_applies() ? Backprop::hand_derived : Backprop::autograd;
   for (const auto& p : critic_params_) critic_grads_.push_back(torch::zeros_like(p).detach());
   for (const auto& p : actor_->parameters()) actor_grads_.push_back(torch::zeros_like(p).detach());
@@ -98,7 +108,7 @@ void Agent::draw_target_noise(std::size_t n, pendulum::Rng& rng) {
 }
 
 void Agent::draw_perturbations(std::size_t n, pendulum::Rng& rng) {
-  perturb_.resize(cfg_.smooth_spatial > 0 ? n * obs_dim_ : 0);
+  perturb_.resize(cfg_.smooth_spatial > 0 ? n * actor_dim_ : 0);
   for (auto& x : perturb_) x = static_cast<float>(cfg_.smooth_sigma * rng.normal());
 }
 
@@ -157,7 +167,7 @@ double Agent::critic_gradients_autograd(const pendulum::TransitionBatch& b, std:
   torch::Tensor target;
   {
     torch::NoGradGuard no_grad;
-    auto next_action = actor_target_->forward(next_obs);
+    auto next_action = actor_target_->forward(next_obs.narrow(1, 0, actor_dim_));
     if (td3_ && cfg_.target_noise > 0) next_action = (next_action + column(noise_, n, 1)).clamp(-1.0, 1.0);
     auto next_q = critic_value(critic1_target_, next_obs, next_action);
     if (td3_) next_q = torch::min(next_q, critic_value(critic2_target_, next_obs, next_action));
@@ -187,10 +197,11 @@ double Agent::actor_gradients_autograd(const pendulum::TransitionBatch& b) {
   // in time and in state, which keeps its gains finite. The temporal term compares pi(s_t)
   // with pi(s_{t+n}), the batch's next_obs: with n-step returns that is n steps ahead (fewer
   // where the episode ended), not Mysore et al.'s one step.
-  std::vector<torch::Tensor> inputs{obs};
-  if (cfg_.smooth_temporal > 0) inputs.push_back(next_obs);
-  if (cfg_.smooth_spatial > 0) inputs.push_back(obs + column(perturb_, n, obs_dim_) / actor_->input_scale);
-  const auto actions = actor_->forward(inputs.size() == 1 ? obs : torch::cat(inputs, 0));
+  const auto seen = obs.narrow(1, 0, actor_dim_);  // the actor's part of the row
+  std::vector<torch::Tensor> inputs{seen};
+  if (cfg_.smooth_temporal > 0) inputs.push_back(next_obs.narrow(1, 0, actor_dim_));
+  if (cfg_.smooth_spatial > 0) inputs.push_back(seen + column(perturb_, n, actor_dim_) / actor_->input_scale);
+  const auto actions = actor_->forward(inputs.size() == 1 ? seen : torch::cat(inputs, 0));
   const auto policy_action = actions.slice(0, 0, n);
   auto actor_loss = -critic_value(critic1_, obs, policy_action).mean();
   std::int64_t block = 1;
@@ -230,11 +241,14 @@ void Agent::critic_input(backprop::Trace& trace, const float* obs, const float* 
 }
 
 // pi(obs) [n]; an odd actor runs one pass over [x; -x]. Valid until the trace's next use.
+// obs: n rows of `stride` values, the actor's inputs their first actor_dim_.
 const float* Agent::actor_action_hand(const MlpNetImpl& actor, backprop::Trace& trace, const float* obs,
-                                      std::int64_t n) {
-  const std::int64_t d = obs_dim_;
+                                      std::int64_t n, std::int64_t stride) {
+  const std::int64_t d = actor_dim_;
   float* x = trace.input(actor.odd ? 2 * n : n, d);
-  for (std::int64_t i = 0; i < n * d; ++i) x[i] = obs[i] * actor_scale_[i % d];
+  for (std::int64_t i = 0; i < n; ++i) {
+    for (std::int64_t k = 0; k < d; ++k) x[i * d + k] = obs[i * stride + k] * actor_scale_[k];
+  }
   if (actor.odd) {
     for (std::int64_t i = 0; i < n * d; ++i) x[n * d + i] = -x[i];
   }
@@ -249,7 +263,7 @@ double Agent::critic_gradients_hand(const pendulum::TransitionBatch& b, std::vec
   const auto n = static_cast<std::int64_t>(b.size);
   // y = r + gamma^n (1 - terminated) Q'(s_{t+n}, pi'(s_{t+n}) [+ clipped noise]), s_{t+n} the
   // batch's next_obs; TD3 takes the smaller Q'.
-  const float* pi_next = actor_action_hand(*actor_target_, target_actor_trace_, b.next_obs.data(), n);
+  const float* pi_next = actor_action_hand(*actor_target_, target_actor_trace_, b.next_obs.data(), n, obs_dim_);
   next_action_.assign(pi_next, pi_next + n);
   if (td3_ && cfg_.target_noise > 0) {
     for (std::int64_t i = 0; i < n; ++i) next_action_[i] = std::clamp(next_action_[i] + noise_[i], -1.0f, 1.0f);
@@ -290,17 +304,20 @@ double Agent::critic_gradients_hand(const pendulum::TransitionBatch& b, std::vec
 
 double Agent::actor_gradients_hand(const pendulum::TransitionBatch& b) {
   const auto n = static_cast<std::int64_t>(b.size);
-  const std::int64_t d = obs_dim_;
+  const std::int64_t d = obs_dim_, k = actor_dim_;
   const bool temporal = cfg_.smooth_temporal > 0, spatial = cfg_.smooth_spatial > 0;
   const std::int64_t blocks = 1 + temporal + spatial, m = blocks * n;  // [s_t; s_{t+n}; s_t + e]
   const bool odd = actor_->odd;
-  actor_obs_.resize(m * d);
-  for (std::int64_t i = 0; i < n * d; ++i) {
-    actor_obs_[i] = b.obs[i];
-    if (temporal) actor_obs_[n * d + i] = b.next_obs[i];
-    if (spatial) actor_obs_[(blocks - 1) * n * d + i] = b.obs[i] + perturb_[i] / actor_scale_[i % d];
+  actor_obs_.resize(m * k);
+  for (std::int64_t i = 0; i < n; ++i) {
+    for (std::int64_t j = 0; j < k; ++j) {
+      const std::int64_t r = i * k + j;
+      actor_obs_[r] = b.obs[i * d + j];
+      if (temporal) actor_obs_[n * k + r] = b.next_obs[i * d + j];
+      if (spatial) actor_obs_[(blocks - 1) * n * k + r] = b.obs[i * d + j] + perturb_[r] / actor_scale_[j];
+    }
   }
-  const float* a = actor_action_hand(*actor_, actor_trace_, actor_obs_.data(), m);
+  const float* a = actor_action_hand(*actor_, actor_trace_, actor_obs_.data(), m, k);
 
   // L = -mean Q(s_t, pi(s_t)) + w_t mean (pi(s_t) - pi(s_{t+n}))^2 + w_s mean (pi(s_t) - pi(s_t + e))^2,
   // s_{t+n} the batch's next_obs (see actor_gradients_autograd).

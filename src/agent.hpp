@@ -15,9 +15,20 @@
 #include "mlp_net.hpp"
 #include "pendulum/learning/mlp.hpp"
 #include "pendulum/learning/replay_buffer.hpp"
+#include "pendulum/model/state.hpp"
 #include "pendulum/rng.hpp"
 
 namespace trainer {
+
+// What an asymmetric critic (agent.critic_state) sees besides the actor's observation: the
+// true present state theta (rad), omega (rad/s), tau(t-1) (N m) and z(t-1) (N m).
+inline constexpr int kPrivilegedDim = 4;
+inline void privileged_state(const pendulum::State& s, float* out) {
+  out[0] = static_cast<float>(s.theta);
+  out[1] = static_cast<float>(s.omega);
+  out[2] = static_cast<float>(s.tau);
+  out[3] = static_cast<float>(s.disturbance);
+}
 
 struct UpdateStats {
   double critic_loss = 0.0;
@@ -36,7 +47,11 @@ enum class Backprop { hand_derived, autograd };
 
 class Agent {
  public:
+  // obs_dim: the actor's observation (the model's). With agent.critic_state, replay rows
+  // append the true state (privileged_state), which only the critic sees.
   Agent(const Config& config, int obs_dim);
+  int replay_obs_dim() const { return obs_dim_; }  // width of a replay row's obs
+  int actor_obs_dim() const { return actor_dim_; }
 
   // One gradient update from a mini-batch; writes |TD errors| into td_abs when given.
   UpdateStats update(const pendulum::TransitionBatch& batch, pendulum::Rng& rng, std::vector<double>* td_abs);
@@ -90,12 +105,14 @@ class Agent {
   double actor_gradients_autograd(const pendulum::TransitionBatch& b);
   double critic_gradients_hand(const pendulum::TransitionBatch& b, std::vector<double>* td_abs);
   double actor_gradients_hand(const pendulum::TransitionBatch& b);
-  const float* actor_action_hand(const MlpNetImpl& actor, backprop::Trace& trace, const float* obs, std::int64_t n);
+  const float* actor_action_hand(const MlpNetImpl& actor, backprop::Trace& trace, const float* obs, std::int64_t n,
+                                 std::int64_t stride);
   void critic_input(backprop::Trace& trace, const float* obs, const float* action, std::int64_t n) const;
   void soft_update();
 
   AgentConfig cfg_;
-  int obs_dim_;
+  int obs_dim_;    // replay row width: the actor's observation [+ the privileged state]
+  int actor_dim_;  // the actor's observation, its first columns
   bool td3_;
   MlpNet actor_{nullptr}, actor_target_{nullptr};
   MlpNet critic1_{nullptr}, critic1_target_{nullptr}, critic2_{nullptr}, critic2_target_{nullptr};

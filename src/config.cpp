@@ -50,6 +50,7 @@ void agent_fields(F&& f) {
   f("obs_scale_omega", &AgentConfig::obs_scale_omega);
   f("obs_scale_tau", &AgentConfig::obs_scale_tau);
   f("obs_scale_action", &AgentConfig::obs_scale_action);
+  f("critic_state", &AgentConfig::critic_state);
   f("reward_scale", &AgentConfig::reward_scale);
   f("termination_penalty", &AgentConfig::termination_penalty);
   f("alive_bonus", &AgentConfig::alive_bonus);

@@ -97,7 +97,7 @@ class Trainer {
         dir_(o.run_dir),
         env_(c.env, static_cast<std::uint64_t>(c.train.seed)),
         agent_((torch::manual_seed(static_cast<std::uint64_t>(c.train.seed)), c), c.env.observation_dim()),
-        obs_dim_(c.env.observation_dim()),
+        obs_dim_(agent_.replay_obs_dim()),
         uniform_(static_cast<std::size_t>(c.agent.prioritized ? 1 : c.agent.buffer_size), obs_dim_, 1),
         per_(static_cast<std::size_t>(c.agent.prioritized ? c.agent.buffer_size : 1), obs_dim_, 1, c.agent.per_alpha,
              c.agent.per_eps),
@@ -192,15 +192,22 @@ class Trainer {
       action = std::clamp(policy_.forward_scalar(obs_.data()) + noise_.sample(explore_rng_), -1.0, 1.0);
     }
     if (!std::isfinite(action)) throw NonFiniteError("non-finite action");
+    float before[kPrivilegedDim];
+    privileged_state(env_.state(), before);
     const pendulum::StepResult& r = env_.step(action);
     const auto& out = r.outcome;
     const auto& a = cfg_.agent;
     const double shaped = out.reward + a.alive_bonus - (out.terminated ? a.termination_penalty : 0.0);
     pendulum::Transition tr;
-    tr.obs.assign(obs_.begin(), obs_.begin() + obs_dim_);
+    tr.obs.assign(obs_.begin(), obs_.end());
     tr.action = {static_cast<float>(action)};
     tr.reward = static_cast<float>(a.reward_scale * shaped);
-    tr.next_obs.assign(r.observation.begin(), r.observation.begin() + obs_dim_);
+    tr.next_obs.assign(r.observation.begin(), r.observation.end());
+    if (a.critic_state) {  // the replay row's tail: the true state, for the critic only
+      tr.obs.insert(tr.obs.end(), before, before + kPrivilegedDim);
+      tr.next_obs.resize(tr.next_obs.size() + kPrivilegedDim);
+      privileged_state(env_.state(), tr.next_obs.data() + r.observation.size());
+    }
     tr.terminated = out.terminated;
     tr.truncated = out.truncated && !out.terminated;
     nstep_.push(std::move(tr), [&](const pendulum::Transition& x) {

@@ -46,8 +46,9 @@ void check_gradients(Config c) {
   const int obs_dim = c.env.observation_dim();
   Agent agent(c, obs_dim);
   REQUIRE(agent.backprop() == Backprop::hand_derived);
+  REQUIRE(agent.actor_obs_dim() == obs_dim);
   randomise(agent);
-  const auto batch = random_batch(256, obs_dim, 5);
+  const auto batch = random_batch(256, agent.replay_obs_dim(), 5);
 
   pendulum::Rng rng_hand(9), rng_auto(9);
   std::vector<double> td_hand, td_auto;
@@ -94,6 +95,17 @@ TEST_CASE("hand-derived gradients match autograd: TD3, tanh, observed torque", "
   c.agent.activation = "tanh";
   c.agent.smooth_temporal = 0.0;  // spatial term alone: the block layout without s'
   c.env.observe_torque = true;
+  check_gradients(c);
+}
+
+TEST_CASE("hand-derived gradients match autograd: efference copy, asymmetric critic", "[backprop]") {
+  Config c;
+  c.env.sensory_delay = 0.05;
+  c.env.observe_efference = true;
+  c.agent.critic_state = true;  // replay rows: 2 + 5 seen values, then 4 of the true state
+  REQUIRE(Agent(c, c.env.observation_dim()).replay_obs_dim() == 2 + 5 + kPrivilegedDim);
+  check_gradients(c);
+  c.agent.algorithm = "td3";
   check_gradients(c);
 }
 

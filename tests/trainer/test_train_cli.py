@@ -251,6 +251,7 @@ def test_sigterm_saves_a_checkpoint_that_resumes(train_exe, smoke_run, tmp_path)
 def test_delayed_model_with_efference_copy_trains_and_resumes(train_exe, tmp_path):
     cfg = write_config(tmp_path / "cfg.json", {
         "env": {"preset": "delayed", "observe_efference": True, "sensory_noise_theta": 1e-4},
+        "agent": {"critic_state": True, "termination_penalty": 10.0},
         "train": {"total_steps": 2000, "reference_kp": 1.4, "reference_kd": 0.65, "reference_ki": 0.05},
     })
     run_dir, straight = tmp_path / "run", tmp_path / "straight"
