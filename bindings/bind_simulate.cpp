@@ -47,12 +47,14 @@ py::dict run_simulation(const Params& p, Policy&& policy, int n_steps, std::uint
     noise = checked_matrix(xi, n_steps, model.noise_dim(), "xi");
     noise_ptr = noise.data();
   }
-  Trajectory tr;
+  // One workspace per thread: a fresh 60 s trajectory (0.5 MB) would come from mmap and be
+  // page-faulted in on every call, which cost a third of the time of a short simulation.
+  thread_local Trajectory workspace;
   {
     py::gil_scoped_release release;
-    tr = simulate(model, policy, n_steps, std::move(initial), rng, noise_ptr, stop_on_fall);
+    simulate_into(workspace, model, policy, n_steps, std::move(initial), rng, noise_ptr, stop_on_fall);
   }
-  return trajectory_dict(tr);
+  return trajectory_dict(workspace);
 }
 
 }  // namespace

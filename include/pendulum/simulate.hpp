@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "pendulum/model/model.hpp"
@@ -44,15 +45,17 @@ struct Trajectory {
 };
 
 // Runs n_steps from `initial` (ignoring max_steps), or until the body falls when
-// stop_on_fall. noise: [n_steps * model.noise_dim()] standard-normal draws to use in place
-// of rng's, or null.
+// stop_on_fall, into traj (its rows' storage is reused: a caller that simulates again and
+// again allocates once). noise: [n_steps * model.noise_dim()] standard-normal draws to use in
+// place of rng's, or null.
 template <class Policy>
-Trajectory simulate(const Model& model, Policy&& policy, int n_steps, State initial, Rng& rng,
-                    const double* noise = nullptr, bool stop_on_fall = true) {
+void simulate_into(Trajectory& traj, const Model& model, Policy&& policy, int n_steps, State initial, Rng& rng,
+                   const double* noise = nullptr, bool stop_on_fall = true) {
   if (n_steps < 0) throw std::invalid_argument("n_steps must be >= 0, got " + std::to_string(n_steps));
   model.check_state(initial);
-  Trajectory traj;
+  traj.rows.clear();
   traj.rows.reserve(static_cast<std::size_t>(n_steps));
+  traj.terminated = false;
   State s = std::move(initial);
   std::vector<double> obs(static_cast<std::size_t>(model.observation_dim()));
   std::vector<double> draws(static_cast<std::size_t>(model.noise_dim()));
@@ -73,6 +76,13 @@ Trajectory simulate(const Model& model, Policy&& policy, int n_steps, State init
     }
   }
   traj.final_state = std::move(s);
+}
+
+template <class Policy>
+Trajectory simulate(const Model& model, Policy&& policy, int n_steps, State initial, Rng& rng,
+                    const double* noise = nullptr, bool stop_on_fall = true) {
+  Trajectory traj;
+  simulate_into(traj, model, std::forward<Policy>(policy), n_steps, std::move(initial), rng, noise, stop_on_fall);
   return traj;
 }
 
