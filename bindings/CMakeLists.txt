@@ -8,3 +8,5 @@ pybind11_add_module(_core module.cpp bind_params.cpp bind_state.cpp bind_environ
   bind_replay.cpp bind_mlp.cpp bind_simulate.cpp)
 target_link_libraries(_core PRIVATE pendulum)
 install(TARGETS _core LIBRARY DESTINATION pendulum_core)
+# The presets travel with the package (pendulum_core/presets), for installs without the source tree.
+install(DIRECTORY "${PROJECT_SOURCE_DIR}/configs/presets/" DESTINATION pendulum_core/presets FILES_MATCHING PATTERN "*.json")

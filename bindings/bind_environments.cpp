@@ -41,6 +41,10 @@ void bind_environments(py::module_& m) {
       .def_property("state", &Environment::state, &Environment::set_state)
       .def("state_at", [](const Environment& e, double theta, double omega) { return e.model().state_at(theta, omega); },
            py::arg("theta"), py::arg("omega"), "A state at (theta, omega) whose delay lines fit this model.")
+      .def("place", [](Environment& e, double theta, double omega) { return observation_array(e.place(theta, omega)); },
+           py::arg("theta"), py::arg("omega"),
+           "Move the body to (theta, omega) as if reset there: the delay lines restart from it, the drawn "
+           "noise stays. Returns the observation.")
       .def("observation", [](const Environment& e) { return observation_array(e.observation()); })
       .def("reset",
            [](Environment& e, py::object seed) {

@@ -34,12 +34,10 @@ py::dict run_simulation(const Params& p, Policy&& policy, int n_steps, std::uint
   Rng rng(seed);
   State initial = model.initial_state(rng);
   if (!theta0.is_none() || !omega0.is_none()) {
-    if (!theta0.is_none()) initial.theta = theta0.cast<double>();
-    if (!omega0.is_none()) initial.omega = omega0.cast<double>();
-    if (!std::isfinite(initial.theta) || !std::isfinite(initial.omega)) {
-      throw py::value_error("theta0 and omega0 must be finite");
-    }
-    model.sensor().prime(initial);  // the delay line starts at the given state
+    const double theta = theta0.is_none() ? initial.theta : theta0.cast<double>();
+    const double omega = omega0.is_none() ? initial.omega : omega0.cast<double>();
+    if (!std::isfinite(theta) || !std::isfinite(omega)) throw py::value_error("theta0 and omega0 must be finite");
+    model.place(initial, theta, omega);  // the delay line starts at the given state
   }
   DoubleArray noise;
   const double* noise_ptr = nullptr;
@@ -54,7 +52,9 @@ py::dict run_simulation(const Params& p, Policy&& policy, int n_steps, std::uint
     py::gil_scoped_release release;
     simulate_into(workspace, model, policy, n_steps, std::move(initial), rng, noise_ptr, stop_on_fall);
   }
-  return trajectory_dict(workspace);
+  py::dict out = trajectory_dict(workspace);
+  if (workspace.rows.capacity() > 100000) std::vector<TrajectoryRow>().swap(workspace.rows);  // keep at most ~10 MB
+  return out;
 }
 
 }  // namespace

@@ -44,12 +44,13 @@ Agent::Agent(const Config& config, int obs_dim)
   if (config.env.observe_torque) scale.push_back(static_cast<float>(cfg_.obs_scale_tau));
   if (config.env.observe_efference) scale.resize(scale.size() + config.env.delay_steps(), static_cast<float>(cfg_.obs_scale_action));
   if (static_cast<int>(scale.size()) != obs_dim) {
-    throw std::invalid_argument("agent: the observation has " + std::to_string(obs_dim) + " entries, the env config " +
+    throw std::invalid_argument("agent: the environment's observation has " + std::to_string(obs_dim) +
+                                " entries, but env.observe_torque, env.observe_efference and env.sensory_delay imply " +
                                 std::to_string(scale.size()));
   }
   std::vector<float> critic_scale_values = scale;
   if (cfg_.critic_state) {  // privileged_state: theta, omega, tau, z
-    for (double v : {cfg_.obs_scale_theta, cfg_.obs_scale_omega, cfg_.obs_scale_tau, cfg_.obs_scale_tau}) {
+    for (double v : {cfg_.obs_scale_theta, cfg_.obs_scale_omega, cfg_.obs_scale_tau, cfg_.obs_scale_disturbance}) {
       critic_scale_values.push_back(static_cast<float>(v));
     }
   }

@@ -51,6 +51,7 @@ void agent_fields(F&& f) {
   f("obs_scale_tau", &AgentConfig::obs_scale_tau);
   f("obs_scale_action", &AgentConfig::obs_scale_action);
   f("critic_state", &AgentConfig::critic_state);
+  f("obs_scale_disturbance", &AgentConfig::obs_scale_disturbance);
   f("reward_scale", &AgentConfig::reward_scale);
   f("termination_penalty", &AgentConfig::termination_penalty);
   f("alive_bonus", &AgentConfig::alive_bonus);
@@ -292,6 +293,7 @@ void validate(const Config& c) {
   require(positive(a.obs_scale_omega), "agent.obs_scale_omega", "> 0");
   require(positive(a.obs_scale_tau), "agent.obs_scale_tau", "> 0");
   require(positive(a.obs_scale_action), "agent.obs_scale_action", "> 0");
+  require(positive(a.obs_scale_disturbance), "agent.obs_scale_disturbance", "> 0");
   require(positive(a.reward_scale), "agent.reward_scale", "> 0");
   require(nonneg(a.termination_penalty), "agent.termination_penalty", ">= 0");
   require(std::isfinite(a.alive_bonus), "agent.alive_bonus", "finite");

@@ -52,6 +52,7 @@ struct AgentConfig {
   double obs_scale_omega = 2.0;              // network input = omega * this, s/rad
   double obs_scale_tau = 0.01;               // network input = tau(t-1) * this (observe_torque), 1/(N m)
   bool critic_state = false;                 // the critic also sees the true present state theta, omega, tau(t-1), z(t-1) (asymmetric actor-critic, Pinto et al. 2018)
+  double obs_scale_disturbance = 3.0;        // critic input = z(t-1) * this (critic_state), 1/(N m)
   double obs_scale_action = 10.0;            // network input = a(t-k) * this (observe_efference), dimensionless
   double reward_scale = 3000.0;              // training reward = this * shaped reward, dimensionless
   double termination_penalty = 0.0;          // subtracted from the reward of a falling step, reward units

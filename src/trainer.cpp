@@ -294,7 +294,7 @@ class Trainer {
     }
     if (cfg_.output.progress && !tty) {
       char buf[256];
-      std::snprintf(buf, sizeof buf, "step %lld/%lld  eval: survive %.0f%%, cost %.3g (%.2fx PD), COP RMS %.2f mm",
+      std::snprintf(buf, sizeof buf, "step %lld/%lld  eval: survive %.0f%%, cost %.3g (%.2fx reference), COP RMS %.2f mm",
                     static_cast<long long>(step_), static_cast<long long>(t.total_steps), 100 * e.survival,
                     e.mean_cost, ratio, e.cop_rms_mm);
       std::cerr << buf << "\n";
@@ -310,7 +310,7 @@ class Trainer {
     const double eta = rate > 0 ? (cfg_.train.total_steps - step_) / rate : 0.0;
     char evalbuf[96] = "no eval yet";
     if (have_eval_) {
-      std::snprintf(evalbuf, sizeof evalbuf, "eval: survive %.0f%%, cost %.2fx PD", 100 * last_eval_.survival,
+      std::snprintf(evalbuf, sizeof evalbuf, "eval: survive %.0f%%, cost %.2fx reference", 100 * last_eval_.survival,
                     pd_.mean_cost > 0 ? last_eval_.mean_cost / pd_.mean_cost : 0.0);
     }
     char buf[256];
@@ -390,7 +390,7 @@ class Trainer {
     write_atomically(dir_ / "summary.json", j.dump(2) + "\n");
     std::cerr << "done: " << step_ << " steps in " << format_duration(wall) << "; final policy survives "
               << 100 * last_eval_.survival << "% at " << last_eval_.mean_cost / std::max(1e-300, pd_.mean_cost)
-              << "x the PD cost. Files in " << dir_.string() << "\n";
+              << "x the reference's cost. Files in " << dir_.string() << "\n";
   }
 
   Config cfg_;

@@ -67,7 +67,8 @@ class PurePythonStance:
 
 def pure_python_delayed_pid(p: pc.Params, kp: float, kd: float, ki: float, n: int, seed: int = 0) -> list[float]:
     """The classical controller on the delayed model (spec "Sensory feedback and slow
-    disturbance") in plain Python: what a fit would run without the core. Returns the COP."""
+    disturbance") in plain Python: what a fit would run without the core. The same equations,
+    not the core's random stream (Python's own generator, every term drawn). Returns the COP."""
     rng = random.Random(seed)
     env = PurePythonStance(p, seed)
     lam = 1 - math.exp(-p.dt / p.muscle_time_constant) if p.muscle_time_constant > 0 else p.filter_factor

@@ -33,6 +33,11 @@ class Environment {
     observe();
   }
   Rng& rng() { return rng_; }
+  // Moves the body to (theta, omega) as if reset there (Model::place); returns the observation.
+  const Observation& place(double theta, double omega) {
+    model_.place(state_, theta, omega);
+    return observe();
+  }
 
   // Reseed the stream, then draw the initial state from it.
   const Observation& reset(std::uint64_t seed) {

@@ -66,7 +66,7 @@ def tune_gains(params: _core.Params, *, seeds=range(1000000, 1000005), seconds: 
     _, kp0, kd0 = min(stable)
     x0 = [kp0, kd0, 0.0] if integral else [kp0, kd0]
     res = optimize.minimize(cost, x0, method="Nelder-Mead",
-                            options=dict(xatol=1e-3, fatol=0.0, initial_simplex=None, maxiter=200))
+                            options=dict(xatol=1e-3, fatol=1e-6 * min(stable)[0], maxiter=200))
     kp, kd, ki = (*res.x, 0.0)[:3]
     best = evaluate(params, ClassicalController.relative(params, kp, kd, ki), seeds=seeds, seconds=seconds)
     return TunedGains(float(kp), float(kd), float(ki), best, len(stable), len(grid))

@@ -93,10 +93,7 @@ class InvertedPendulumSwayEnv(gymnasium.Env):
             if unknown:
                 raise ValueError(f"unknown reset option(s) {sorted(unknown)}; known: theta0 (rad), omega0 (rad/s)")
             drawn = self._env.state
-            state = self._env.state_at(float(options.get("theta0", drawn.theta)), float(options.get("omega0", drawn.omega)))
-            state.disturbance, state.eta_theta, state.eta_omega = drawn.disturbance, drawn.eta_theta, drawn.eta_omega
-            self._env.state = state
-            obs = self._env.observation()
+            obs = self._env.place(float(options.get("theta0", drawn.theta)), float(options.get("omega0", drawn.omega)))
         self._last = {**dict.fromkeys(SIGNALS, 0.0), "com": float(self.params.length * np.sin(self._env.state.theta))}
         if self.render_mode == "human":
             self._render_human()

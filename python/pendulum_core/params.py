@@ -20,11 +20,6 @@ def param_names() -> list[str]:
     return list(_FIELDS)
 
 
-def param_descriptions() -> dict[str, str]:
-    """{field: description with unit}, in declaration order."""
-    return dict(_FIELDS)
-
-
 def _unknown(key: str, known, what: str = "model parameter") -> ValueError:
     close = difflib.get_close_matches(key, known, n=1)
     hint = f"; did you mean '{close[0]}'?" if close else ""

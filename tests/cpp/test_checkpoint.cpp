@@ -1,4 +1,5 @@
 // The checkpoint visitors: what a Saver writes, a Loader reads back into the same fields.
+#include <cmath>
 #include <filesystem>
 
 #include "checkpoint.hpp"
@@ -73,9 +74,16 @@ TEST_CASE("checkpointed networks and environments continue identically", "[check
   torch::manual_seed(4);
   MlpNet net(2, std::vector<int>{8}, 1, "relu", "batch", true, torch::tensor({1.0f, 1.0f}));
   net->forward(torch::randn({16, 2}));  // batch-norm statistics and num_batches_tracked move
-  pendulum::Environment env(pendulum::Params{}, 3);
+  pendulum::Params delayed;  // every term of the state in use: delay lines, efference, noises, disturbance
+  delayed.sensory_delay = 0.15;
+  delayed.observe_efference = true;
+  delayed.sensory_noise_theta = 1e-3;
+  delayed.sensory_noise_omega = 1e-2;
+  delayed.slow_disturbance = 0.5;
+  const pendulum::Params params = GENERATE_COPY(pendulum::Params{}, delayed);
+  pendulum::Environment env(params, 3);
   env.reset(3);
-  for (int i = 0; i < 10; ++i) env.step(0.1);
+  for (int i = 0; i < 23; ++i) env.step(0.1 * std::sin(0.3 * i));  // mid delay line: head != 0
   {
     checkpoint::Saver saver;
     saver("net", *net);
@@ -84,14 +92,15 @@ TEST_CASE("checkpointed networks and environments continue identically", "[check
   }
   torch::manual_seed(5);
   MlpNet other(2, std::vector<int>{8}, 1, "relu", "batch", true, torch::tensor({1.0f, 1.0f}));
-  pendulum::Environment copy(pendulum::Params{}, 99);
+  pendulum::Environment copy(params, 99);
   checkpoint::Loader loader(path);
   loader("net", *other);
   checkpoint::visit_environment(loader, "env", copy);
   const auto sa = net->named_buffers(), sb = other->named_buffers();
   for (const auto& item : sa) CHECK(torch::equal(item.value(), sb[item.key()]));
-  for (int i = 0; i < 20; ++i) {
-    const auto ra = env.step(-0.2), rb = copy.step(-0.2);
+  REQUIRE(copy.observation() == env.observation());
+  for (int i = 0; i < 40; ++i) {  // beyond the delay line: what was seen before the save comes back
+    const auto ra = env.step(-0.2 + 0.01 * i), rb = copy.step(-0.2 + 0.01 * i);
     CHECK(ra.observation == rb.observation);
     CHECK(ra.outcome.reward == rb.outcome.reward);
   }

@@ -15,7 +15,7 @@ def rk4_rollout(p, theta0, omega0, actions=None, xi=None, *, policy=None, n=None
     inertia = p.inertia if p.inertia > 0 else m * l * l
     dt, c = p.dt, p.noise_amplitude
     lam = 1 - np.exp(-dt / p.muscle_time_constant) if p.muscle_time_constant > 0 else p.filter_factor
-    d = int(round(p.sensory_delay / dt))
+    d = int(np.floor(p.sensory_delay / dt + 0.5))  # std::lround: halves away from zero
     r = np.exp(-dt / p.slow_time_constant)
     slow_on, s_th, s_om = p.slow_disturbance > 0, p.sensory_noise_theta, p.sensory_noise_omega
     n = len(actions) if actions is not None else n

@@ -125,6 +125,7 @@ def test_tuned_classical_gains_are_a_local_optimum_of_the_evaluation_cost():
     seeds, seconds = range(1000000, 1000003), 20.0
     tuned = tune_gains(p, seeds=seeds, seconds=seconds)
     assert tuned.cost.survival == 1.0 and 0 < tuned.grid_survived < tuned.grid_size
+    assert evaluate(p, tuned.controller(p), seeds=seeds, seconds=seconds) == tuned.cost
     # No worse than the thesis's PD reference gains (if they stand at all) or any nearby gains.
     pd = evaluate(p, pc.pd_reference(p), seeds=seeds, seconds=seconds)
     assert pd.survival < 1 or tuned.cost.mean_cost <= pd.mean_cost
@@ -132,3 +133,17 @@ def test_tuned_classical_gains_are_a_local_optimum_of_the_evaluation_cost():
         near = evaluate(p, pc.ClassicalController.relative(p, tuned.kp + dkp, tuned.kd + dkd), seeds=seeds,
                         seconds=seconds)
         assert near.survival < 1 or near.mean_cost >= tuned.cost.mean_cost * (1 - 1e-9)
+
+
+def test_a_placed_or_reset_body_is_seen_where_it_was_put_for_d_steps():
+    p = pc.make_params(preset="delayed", observe_efference=True)
+    d = p.delay_steps
+    env = gymnasium.make("pendulum_core/InvertedPendulumSway-v0", preset="delayed", observe_efference=True)
+    obs, _ = env.reset(seed=3, options={"theta0": 0.02, "omega0": 0.0})
+    seen = [obs]
+    for _ in range(d + 1):
+        seen.append(env.step(np.array([0.0], dtype=np.float32))[0])
+    assert all(o[0] == 0.02 and o[1] == 0.0 for o in seen[:d + 1])  # the reset state, d + 1 observations
+    assert seen[d + 1][0] != 0.02  # then the state one step after it
+    tr = pc.simulate(p, policy=pc.ClassicalController.relative(p, 1.36, 0.62), n_steps=d + 2, theta0=0.02, omega0=0.0)
+    assert np.all(tr.theta[: d + 2] != 0) and tr.action[0] == tr.action[d]  # it acts on the placed state for d + 1 steps

@@ -40,7 +40,7 @@ struct StepOutcome {
 // Calls f(name, member pointer, unit, description) for every per-step signal: the one
 // list that batch outputs, trajectories, the bindings' info dicts and Gymnasium derive from.
 template <class F>
-void for_each_signal(F&& f) {
+constexpr void for_each_signal(F&& f) {
   f("tau_nc", &StepOutcome::tau_nc, "N m", "controller torque over the step");
   f("tau", &StepOutcome::tau, "N m", "applied (noisy, filtered) torque over the step");
   f("disturbance", &StepOutcome::disturbance, "N m", "slow disturbance torque z(t) in the noisy torque");
@@ -48,6 +48,12 @@ void for_each_signal(F&& f) {
   f("com", &StepOutcome::com, "m", "centre of mass at the step's start");
 }
 inline constexpr int kSignalCount = 5;
+inline constexpr int count_signals() {
+  int n = 0;
+  for_each_signal([&](const char*, auto, const char*, const char*) { ++n; });
+  return n;
+}
+static_assert(count_signals() == kSignalCount, "kSignalCount must match for_each_signal");
 
 // Position of a signal in for_each_signal's order; throws for an unknown name.
 inline int signal_index(const std::string& name) {
@@ -79,6 +85,14 @@ class Model {
     s.omega = omega;
     sensor_.prime(s);
     return s;
+  }
+
+  // Moves s to (theta, omega) as if it had been reset there: the delay lines restart from it;
+  // the filter, the disturbance and the drawn sensory noise stay.
+  void place(State& s, double theta, double omega) const {
+    s.theta = theta;
+    s.omega = omega;
+    sensor_.prime(s);
   }
 
   // Reset distribution: theta_0 ~ U(+-theta0_max), omega_0 ~ U(+-omega0_max), tau(-1) = 0,

@@ -39,7 +39,7 @@ struct Params {
   double w_tau = 0.0;               // reward weight on (tau_nc/tau_max)^2, dimensionless
   double theta0_max = 5.0 * kPi / 180.0;  // reset draws theta_0 ~ U(-theta0_max, theta0_max), rad
   double omega0_max = 0.0625;       // reset draws omega_0 ~ U(-omega0_max, omega0_max), rad/s
-  bool observe_torque = false;      // append the previous applied torque tau(t-1), N m, to the observation
+  bool observe_torque = false;      // append the previous applied torque tau(t-1), N m (not delayed), to the observation
   bool observe_efference = false;   // append the last d actions a(t-d) .. a(t-1) (efference copy)
 
   // Moment of inertia actually used, kg m^2.
@@ -118,7 +118,8 @@ void for_each_field(F&& f) {
   f("theta0_max", &Params::theta0_max, "reset draws theta_0 ~ U(-theta0_max, theta0_max), rad", nonnegative);
   f("omega0_max", &Params::omega0_max, "reset draws omega_0 ~ U(-omega0_max, omega0_max), rad/s", nonnegative);
   f("observe_torque", &Params::observe_torque,
-    "append the previous applied torque tau(t-1), N m, to the observation", flag);
+    "append the previous applied torque tau(t-1), N m, to the observation (the muscle's own state: not delayed)",
+    flag);
   f("observe_efference", &Params::observe_efference,
     "append the last d actions a(t-d) .. a(t-1), dimensionless, to the observation (efference copy)", flag);
 }

@@ -1,7 +1,9 @@
 // What the controller sees, spec model.md "Sensory feedback and slow disturbance":
 //   y(t) = [theta(t - d) + s_theta * eta_1, omega(t - d) + s_omega * eta_2],   d = round(delay / dt)
 // with the reset state seen until d steps have passed, and, as options, the previous applied
-// torque tau(t-1) and the efference copy a(t-d) .. a(t-1) appended.
+// torque tau(t-1) and the efference copy a(t-d) .. a(t-1) appended. tau(t-1) is the muscle's
+// own state, not a sensed one, so it is not delayed: with a delay it tells the controller
+// about the present motor noise and disturbance, and is off by default.
 #pragma once
 
 #include <cstddef>
