@@ -58,7 +58,9 @@ def fmt(x: float) -> str:
 def md_text(text: str) -> str:
     """Plain text made safe for a Markdown paragraph or table cell (an underscore inside a word,
     as in tau_max, is no emphasis and stays as it is)."""
-    text = html.escape(text, quote=False)
+    # '<' and '&' would start raw HTML or an entity; a '>' inside a line is plain text and stays
+    # readable in report.md.
+    text = text.replace("&", "&amp;").replace("<", "&lt;")
     text = re.sub(r"([\\`*|\[\]])", r"\\\1", text)
     return re.sub(r"(?<!\w)_|_(?!\w)", r"\\_", text)
 
