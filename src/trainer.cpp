@@ -192,8 +192,8 @@ class Trainer {
       action = std::clamp(policy_.forward_scalar(obs_.data()) + noise_.sample(explore_rng_), -1.0, 1.0);
     }
     if (!std::isfinite(action)) throw NonFiniteError("non-finite action");
-    float before[kPrivilegedDim];
-    privileged_state(env_.state(), before);
+    float before[kPrivilegedDim];  // the pre-step true state, for an asymmetric critic only
+    if (cfg_.agent.critic_state) privileged_state(env_.state(), before);
     const pendulum::StepResult& r = env_.step(action);
     const auto& out = r.outcome;
     const auto& a = cfg_.agent;

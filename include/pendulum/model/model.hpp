@@ -47,13 +47,12 @@ constexpr void for_each_signal(F&& f) {
   f("cop", &StepOutcome::cop, "m", "centre of pressure at the step's start");
   f("com", &StepOutcome::com, "m", "centre of mass at the step's start");
 }
-inline constexpr int kSignalCount = 5;
 inline constexpr int count_signals() {
   int n = 0;
   for_each_signal([&](const char*, auto, const char*, const char*) { ++n; });
   return n;
 }
-static_assert(count_signals() == kSignalCount, "kSignalCount must match for_each_signal");
+inline constexpr int kSignalCount = count_signals();  // derived from the list, never kept by hand
 
 // Position of a signal in for_each_signal's order; throws for an unknown name.
 inline int signal_index(const std::string& name) {
