@@ -317,20 +317,56 @@ void validate(const Config& c) {
   require(!c.output.run_dir.empty(), "output.run_dir", "a non-empty path");
 }
 
-Config parse_config(const std::string& text, const std::string& source) {
-  json j;
+namespace {
+
+json parse_json(const std::string& text, const std::string& source) {
   try {
-    j = json::parse(text);
+    return json::parse(text);
   } catch (const json::parse_error& e) {
     throw ConfigError("config " + source + ": not valid JSON (" + std::string(e.what()) + ")");
   }
-  const Reader reader{source};
+}
+
+// Writes each SECTION.KEY=VALUE into j. VALUE is read as JSON (0.1, true, [64, 64], "x"),
+// and as a plain string when it is not JSON (td3). Keys are checked later, with the file's.
+void apply_overrides(json& j, const std::vector<std::string>& overrides) {
+  if (!j.is_object()) return;  // parse_config reports it
+  for (const std::string& o : overrides) {
+    const auto eq = o.find('=');
+    const std::string key = o.substr(0, eq);
+    const auto dot = key.find('.');
+    if (eq == std::string::npos || dot == std::string::npos || dot == 0 || dot + 1 == key.size() ||
+        key.find('.', dot + 1) != std::string::npos) {
+      throw ConfigError("--set '" + o + "': expected SECTION.KEY=VALUE, for example env.filter_factor=0.1");
+    }
+    const std::string text = o.substr(eq + 1);
+    json value = json::parse(text, nullptr, /*allow_exceptions=*/false);
+    if (value.is_discarded()) value = text;
+    const std::string section = key.substr(0, dot), name = key.substr(dot + 1);
+    if (!j.contains(section)) j[section] = json::object();
+    if (!j[section].is_object()) throw ConfigError("--set '" + o + "': section '" + section + "' is not an object");
+    j[section][name] = value;
+  }
+}
+
+std::string describe(const std::string& source, const std::vector<std::string>& overrides) {
+  std::string s = source;
+  for (const auto& o : overrides) s += " --set " + o;
+  return s;
+}
+
+}  // namespace
+
+Config parse_config(const std::string& text, const std::string& source, const std::vector<std::string>& overrides) {
+  json j = parse_json(text, source);
+  apply_overrides(j, overrides);
+  const Reader reader{describe(source, overrides)};
   if (!j.is_object()) throw ConfigError("config " + source + ": the top level must be an object");
   Config c;
   const std::vector<std::string> sections{"env", "agent", "train", "output"};
   for (auto it = j.begin(); it != j.end(); ++it) {
     if (std::find(sections.begin(), sections.end(), it.key()) == sections.end()) {
-      throw ConfigError("config " + source + ": unknown section '" + it.key() + "'" +
+      throw ConfigError("config " + reader.source + ": unknown section '" + it.key() + "'" +
                         suggestion(it.key(), sections) + " (sections: env, agent, train, output)");
     }
   }
@@ -354,18 +390,18 @@ Config parse_config(const std::string& text, const std::string& source) {
     validate(c);
   } catch (const ConfigError& e) {
     std::string msg = e.what();
-    if (msg.rfind("config: ", 0) == 0) msg = "config " + source + ": " + msg.substr(8);
+    if (msg.rfind("config: ", 0) == 0) msg = "config " + reader.source + ": " + msg.substr(8);
     throw ConfigError(msg);
   }
   return c;
 }
 
-Config load_config(const std::string& path) {
+Config load_config(const std::string& path, const std::vector<std::string>& overrides) {
   std::ifstream in(path);
   if (!in) throw ConfigError("config file '" + path + "' cannot be read (missing or not readable)");
   std::stringstream ss;
   ss << in.rdbuf();
-  return parse_config(ss.str(), path);
+  return parse_config(ss.str(), path, overrides);
 }
 
 std::string config_to_json(const Config& c) {

@@ -100,9 +100,11 @@ std::vector<std::string> preset_dirs();
 std::pair<std::string, nlohmann::json> load_preset(const std::string& name, const std::string& source);
 
 // Defaults overridden by the JSON text ("env": {"preset": NAME, ...} starts env from a
-// preset); `source` names the file in messages.
-Config parse_config(const std::string& json_text, const std::string& source);
-Config load_config(const std::string& path);
+// preset), then by `overrides` ("SECTION.KEY=VALUE", as train --set takes them), all
+// validated alike; `source` names the file in messages.
+Config parse_config(const std::string& json_text, const std::string& source,
+                    const std::vector<std::string>& overrides = {});
+Config load_config(const std::string& path, const std::vector<std::string>& overrides = {});
 std::string config_to_json(const Config& c);  // the full resolved config, pretty-printed
 void validate(const Config& c);               // throws ConfigError
 

@@ -1,4 +1,4 @@
-// ./build/train --config cfg.json [--run-dir DIR] [--overwrite]
+// ./build/train --config cfg.json [--set SECTION.KEY=VALUE ...] [--run-dir DIR] [--overwrite]
 // ./build/train --resume RUN_DIR
 // ./build/train --dump-config
 #include <malloc.h>
@@ -18,13 +18,16 @@ namespace fs = std::filesystem;
 namespace {
 
 const char* kUsage =
-    "usage: train --config FILE [--run-dir DIR] [--overwrite]\n"
+    "usage: train --config FILE [--set SECTION.KEY=VALUE ...] [--run-dir DIR] [--overwrite]\n"
     "       train --resume RUN_DIR\n"
-    "       train --dump-config\n"
+    "       train [--config FILE] [--set SECTION.KEY=VALUE ...] --dump-config\n"
     "\n"
     "Trains a DDPG/TD3 controller for the stance model (shared/spec/model.md).\n"
     "  --config FILE   JSON config; sections env, agent, train, output. Missing keys take\n"
     "                  the defaults that --dump-config prints.\n"
+    "  --set K=V       override one config key after the file, validated like it;\n"
+    "                  repeatable. V is JSON (0.1, true, [64,64]) or a bare string (td3):\n"
+    "                  --set env.filter_factor=0.1 --set agent.algorithm=td3\n"
     "  --run-dir DIR   output directory (overrides output.run_dir)\n"
     "  --overwrite     replace an existing run directory (one that holds the config.json\n"
     "                  train writes); any other non-empty directory is left alone\n"
@@ -46,6 +49,7 @@ int main(int argc, char** argv) {
   mallopt(M_TRIM_THRESHOLD, 256 << 20);
   std::vector<std::string> args(argv + 1, argv + argc);
   std::string config_path, run_dir, resume_dir;
+  std::vector<std::string> overrides;
   bool overwrite = false, dump = false;
   std::int64_t kill_at = -1;
   for (std::size_t i = 0; i < args.size(); ++i) {
@@ -60,6 +64,10 @@ int main(int argc, char** argv) {
       return 0;
     } else if (a == "--config") {
       if (!value(config_path)) return usage_error("--config needs a file");
+    } else if (a == "--set") {
+      std::string v;
+      if (!value(v)) return usage_error("--set needs SECTION.KEY=VALUE");
+      overrides.push_back(v);
     } else if (a == "--run-dir") {
       if (!value(run_dir)) return usage_error("--run-dir needs a directory");
     } else if (a == "--resume") {
@@ -77,12 +85,10 @@ int main(int argc, char** argv) {
     }
   }
   if (dump) {
-    if (config_path.empty()) {
-      std::cout << trainer::config_to_json(trainer::Config{});
-      return 0;
-    }
-    try {  // the given config resolved: presets applied, every default filled in
-      std::cout << trainer::config_to_json(trainer::load_config(config_path));
+    try {  // the given config resolved: presets and overrides applied, every default filled in
+      std::cout << trainer::config_to_json(config_path.empty()
+                                               ? trainer::parse_config("{}", "defaults", overrides)
+                                               : trainer::load_config(config_path, overrides));
       return 0;
     } catch (const trainer::ConfigError& e) {
       std::cerr << "error: " << e.what() << "\n";
@@ -95,14 +101,16 @@ int main(int argc, char** argv) {
   options.kill_at_step = kill_at;
   try {
     if (!resume_dir.empty()) {
-      if (!config_path.empty() || overwrite) return usage_error("--resume takes no --config or --overwrite");
+      if (!config_path.empty() || overwrite || !overrides.empty()) {
+        return usage_error("--resume takes no --config, --set or --overwrite");
+      }
       if (!fs::is_directory(resume_dir)) return usage_error("run directory '" + resume_dir + "' does not exist");
       config = trainer::load_config((fs::path(resume_dir) / "config.json").string());
       options.run_dir = resume_dir;
       options.resume = true;
     } else {
       if (config_path.empty()) return usage_error("give --config FILE, --resume RUN_DIR or --dump-config");
-      config = trainer::load_config(config_path);
+      config = trainer::load_config(config_path, overrides);
       if (!run_dir.empty()) config.output.run_dir = run_dir;
       options.run_dir = config.output.run_dir;
       const fs::path dir(options.run_dir);

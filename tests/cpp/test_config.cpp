@@ -80,3 +80,39 @@ TEST_CASE("the classical reference's gains are part of the train section", "[con
   CHECK(c.train.reference_ki == 0.1);
   CHECK(parse_config("{}", "cfg.json").train.reference_kp == 1.3);
 }
+
+namespace {
+std::string override_error(const std::vector<std::string>& sets) {
+  try {
+    parse_config(R"({"env": {"filter_factor": 0.35}})", "cfg.json", sets);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+TEST_CASE("--set overrides come after the file and are validated like it", "[config]") {
+  const Config c = parse_config(R"({"env": {"filter_factor": 0.35}, "agent": {"algorithm": "ddpg"}})", "cfg.json",
+                                {"env.filter_factor=0.1", "agent.algorithm=td3", "agent.actor_hidden=[32, 16]",
+                                 "train.total_steps=1e4", "env.observe_torque=true", "output.run_dir=\"runs/x\""});
+  CHECK(c.env.filter_factor == 0.1);
+  CHECK(c.agent.algorithm == "td3");  // a bare string
+  CHECK(c.agent.actor_hidden == std::vector<int>{32, 16});
+  CHECK(c.train.total_steps == 10000);
+  CHECK(c.env.observe_torque);
+  CHECK(c.output.run_dir == "runs/x");
+  // The last of two settings of one key wins; a preset given by --set is a base like the file's.
+  CHECK(parse_config("{}", "d", {"env.max_steps=10", "env.max_steps=20"}).env.max_steps == 20);
+  CHECK(parse_config("{}", "d", {"env.preset=delayed"}).env.sensory_delay == 0.15);
+
+  CHECK_THAT(override_error({"env.filter_factr=0.1"}),
+             Catch::Contains("cfg.json --set env.filter_factr=0.1: unknown key 'env.filter_factr'") &&
+                 Catch::Contains("did you mean 'env.filter_factor'"));
+  CHECK_THAT(override_error({"env.filter_factor=2"}), Catch::Contains("'env.filter_factor' = 2"));
+  CHECK_THAT(override_error({"agent.batch_size=abc"}), Catch::Contains("'agent.batch_size' must be an integer"));
+  CHECK_THAT(override_error({"nosuch.key=1"}), Catch::Contains("unknown section 'nosuch'"));
+  for (const std::string bad : {"filter_factor=0.1", "env.filter_factor", ".x=1", "env.=1", "env.a.b=1"}) {
+    CHECK_THAT(override_error({bad}), Catch::Contains("expected SECTION.KEY=VALUE"));
+  }
+}

@@ -268,3 +268,28 @@ def test_delayed_model_with_efference_copy_trains_and_resumes(train_exe, tmp_pat
     assert actor.input_dim == 2 + 15
     tr = pc.simulate(pc.params_from_dict(resolved["env"]), policy=actor, duration=2.0)
     assert len(tr.t) > 0
+
+
+def test_set_overrides_one_run_like_a_config_file(train_exe, smoke_run, tmp_path):
+    """A run with --set is the run of a config file that holds the same values."""
+    cfg = write_config(tmp_path / "cfg.json")
+    sets = ["env.filter_factor=0.35", "agent.actor_lr=3e-4", "train.total_steps=2000"]
+    args = [a for s in sets for a in ("--set", s)]
+    by_set = run(train_exe, "--config", cfg, *args, "--run-dir", tmp_path / "by_set")
+    assert by_set.returncode == 0, by_set.stderr
+    by_file = write_config(tmp_path / "file.json", {"env": {"filter_factor": 0.35}, "agent": {"actor_lr": 3e-4},
+                                                     "train": {"total_steps": 2000}})
+    assert run(train_exe, "--config", by_file, "--run-dir", tmp_path / "by_file").returncode == 0
+    configs = [json.loads((tmp_path / d / "config.json").read_text()) for d in ("by_set", "by_file")]
+    for c in configs:
+        del c["output"]["run_dir"]
+    assert configs[0] == configs[1]
+    assert (tmp_path / "by_set" / "log.jsonl").read_text() == (tmp_path / "by_file" / "log.jsonl").read_text()
+    dumped = json.loads(run(train_exe, "--config", cfg, *args, "--dump-config").stdout)
+    assert (dumped["env"]["filter_factor"], dumped["agent"]["actor_lr"]) == (0.35, 3e-4)
+    # Bad overrides fail like bad files: one line naming the key, nothing written.
+    for bad, needle in (("env.filter_factr=0.1", "did you mean 'env.filter_factor'"),
+                        ("agent.gamma=1.5", "agent.gamma"), ("gamma=0.9", "SECTION.KEY=VALUE")):
+        _assert_clean_failure(run(train_exe, "--config", cfg, "--set", bad, "--run-dir", tmp_path / "bad"), needle)
+        assert not (tmp_path / "bad").exists()
+    _assert_clean_failure(run(train_exe, "--resume", smoke_run[0], "--set", "agent.tau=0.01"), "--resume")
