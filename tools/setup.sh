@@ -51,7 +51,7 @@ if [ "$trainer" = 1 ]; then
 fi
 
 log "building pendulum_core (editable)"
-pip install --no-build-isolation -e ".[test]"
+pip install --no-build-isolation -e ".[test,sweep]"
 
 # --- C++ build tree ---------------------------------------------------------------------
 log "configuring and building build/"
