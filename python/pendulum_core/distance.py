@@ -136,8 +136,13 @@ def _all_trials(data_dir: str) -> tuple[CopTrial, ...]:
     return tuple(load_hbedb_trial(path, table) for path in hbedb_trial_files(data_dir))
 
 
+def all_trials(data_dir) -> tuple[CopTrial, ...]:
+    """Every HBEDB trial under DATA (loaded once per folder)."""
+    return _all_trials(str(pathlib.Path(data_dir).resolve()))
+
+
 def _trials(data_dir, **group) -> list[CopTrial]:
-    return [t for t in _all_trials(str(pathlib.Path(data_dir).resolve()))
+    return [t for t in all_trials(data_dir)
             if all(getattr(t, k) == v for k, v in group.items() if v is not None)]
 
 

@@ -9,6 +9,7 @@ pyplot's own figure manager, or save it."""
 from __future__ import annotations
 
 import numpy as np
+from matplotlib import colormaps
 from matplotlib.figure import Figure
 
 from .reference import ReferenceTable
@@ -16,6 +17,7 @@ from .simulation import Trajectory
 from .sway import F_MAX_HZ, MODEL_T_SKIP_S, Spectrum, at_or_below, lowpass, spectral_measures
 
 MODEL, HUMAN, PD, BAND = "#1f4e9c", "#c0392b", "#7f8c8d", "#f5b7b1"
+plots_cmap = colormaps["turbo"]  # one distinct colour per line where there are many
 
 
 def sway_traces(model: Trajectory, *, t_skip_s: float = MODEL_T_SKIP_S, seconds: float = 30.0,
@@ -152,5 +154,109 @@ def stability_curves(curves: dict[str, tuple[np.ndarray, np.ndarray]], *, title:
     ax.set_ylabel("evaluation cost / PD cost")
     ax.set_title(title or "cost of each evaluation")
     ax.legend(fontsize=8, ncol=2)
+    fig.tight_layout()
+    return fig
+
+
+def fit_convergence(history: list[dict], free_names: list[str], bounds: dict[str, tuple[float, float, bool]]) -> Figure:
+    """CMA-ES history: each candidate's distance and the best so far, and each free parameter's
+    best-so-far value within its bounds (0 = low, 1 = high; log ranges on a log scale)."""
+    fig = Figure(figsize=(11, 4))
+    axes = fig.subplots(1, 2)
+    d = np.array([row["distance"] for row in history], dtype=float)
+    k = np.arange(1, d.size + 1)
+    best = np.minimum.accumulate(d)
+    axes[0].plot(k, d, ".", ms=2, color=PD, label="candidate")
+    axes[0].plot(k, best, color=MODEL, lw=1.5, label="best so far")
+    axes[0].set_yscale("log")
+    axes[0].set_xlabel("candidates evaluated")
+    axes[0].set_ylabel("distance to the person")
+    axes[0].legend(fontsize=8)
+    at_best = np.array([np.argmin(d[:i + 1]) for i in range(d.size)])
+    colours = [plots_cmap(i / max(1, len(free_names) - 1)) for i in range(len(free_names))]
+    for name, colour in zip(free_names, colours):
+        lo, hi, log = bounds[name]
+        v = np.array([history[i][name] for i in at_best], dtype=float)
+        u = (np.log(v) - np.log(lo)) / (np.log(hi) - np.log(lo)) if log else (v - lo) / (hi - lo)
+        axes[1].plot(k, u, lw=1.2, label=name, color=colour)
+    axes[1].set_ylim(-0.05, 1.05)
+    axes[1].set_xlabel("candidates evaluated")
+    axes[1].set_ylabel("best candidate, fraction of its range")
+    axes[1].legend(fontsize=7, ncol=2, loc="best")
+    fig.tight_layout()
+    return fig
+
+
+def psd_against_target(model_f_hz: np.ndarray, model_psd: np.ndarray, target_f_hz: np.ndarray,
+                       target_psd: np.ndarray, *, target_label: str, trial_psds: list[np.ndarray] = ()) -> Figure:
+    """The model's COP PSD (median of its runs) on the person's (median of their trials)."""
+    fig = Figure(figsize=(8, 4.5))
+    ax = fig.subplots()
+    for i, p in enumerate(trial_psds):
+        ax.plot(target_f_hz, p, color=HUMAN, lw=0.6, alpha=0.35, label="single trials" if i == 0 else None)
+    ax.plot(target_f_hz, target_psd, color=HUMAN, lw=1.6, label=target_label)
+    ax.plot(model_f_hz, model_psd, color=MODEL, lw=1.6, label="fitted model")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("frequency (Hz)")
+    ax.set_ylabel("AP COP PSD (mm$^2$/Hz)")
+    ax.set_title("COP power spectral density (Welch), the band of the distance")
+    ax.legend(fontsize=8, loc="lower left")
+    fig.tight_layout()
+    return fig
+
+
+SWEEP_FIGURE_MEASURES = ("cost_vs_classical", "survival", "ap_rms_mm", "ap_mean_velocity_mm_s", "ap_f50_hz",
+                         "ap_power_below_1hz", "n_within")
+
+
+def sweep_measures(summary, *, measures=SWEEP_FIGURE_MEASURES) -> Figure:
+    """Each measure (a row) against each swept parameter (a column), one dot per done point of a
+    sweep (pendulum_core.sweep.SweepSummary), the mean over the other parameters as a line, and the
+    people's 5th-95th percentile range shaded where the reference has one. Numeric parameters that
+    span a factor of 5 or more get a log axis; others (strings, booleans) are categories."""
+    rows = [m for m in measures if m in summary.measures] or list(summary.measures)[:6]
+    cols = list(summary.params) or ["point"]
+    fig = Figure(figsize=(3.2 * len(cols) + 0.6, 2.1 * max(len(rows), 1) + 0.6))
+    axes = fig.subplots(max(len(rows), 1), len(cols), squeeze=False, sharex="col")
+    n = len(summary.ids)
+    for j, name in enumerate(cols):
+        raw = summary.params.get(name, np.arange(n, dtype=float))
+        numeric = raw.dtype != object
+        if numeric:
+            x = raw.astype(float)
+            finite = x[np.isfinite(x)]
+            logx = finite.size and finite.min() > 0 and finite.max() >= 5 * finite.min()
+        else:
+            categories = list(dict.fromkeys(raw))
+            x = np.array([categories.index(v) for v in raw], dtype=float)
+            logx = False
+        for i, m in enumerate(rows):
+            ax = axes[i, j]
+            y = summary.measures[m]
+            if m in summary.healthy:
+                lo, hi = summary.healthy[m]
+                ax.axhspan(lo, hi, color=BAND, alpha=0.5, lw=0, label="people, p5-p95")
+            ax.plot(x, y, "o", color=MODEL, ms=3.5, alpha=0.6)
+            levels = np.unique(x[np.isfinite(x)])
+            if levels.size <= max(10, n // 3):  # a grid: the mean over the other parameters at each value
+                means = [np.nanmean(y[x == v]) if np.isfinite(y[x == v]).any() else np.nan for v in levels]
+                ax.plot(levels, means, "-", color=MODEL, lw=1.2)
+            finite_y = y[np.isfinite(y)]
+            if finite_y.size and finite_y.min() > 0 and finite_y.max() > 30 * finite_y.min():
+                ax.set_yscale("log")
+            if logx:
+                ax.set_xscale("log")
+            if not numeric:
+                ax.set_xticks(range(len(categories)), categories)
+            if j == 0:
+                ax.set_ylabel(summary.labels.get(m, m), fontsize=8)
+            if i == len(rows) - 1:
+                ax.set_xlabel(summary.labels.get(name, name), fontsize=9)
+            ax.tick_params(labelsize=7)
+    banded = [i for i, m in enumerate(rows) if m in summary.healthy]
+    if banded:
+        axes[banded[0], 0].legend(fontsize=7, loc="best")
+    fig.suptitle(f"Sweep: {n} point{'s' if n != 1 else ''}", fontsize=10)
     fig.tight_layout()
     return fig

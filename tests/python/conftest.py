@@ -12,3 +12,14 @@ def shared_data():
     if not DATA.is_dir():
         pytest.skip(f"reference data not found at {DATA}")
     return DATA
+
+
+@pytest.fixture(scope="session")
+def ray_local():
+    """A local Ray with the machine's two cores (as CI has), shared by the tests that need one."""
+    pytest.importorskip("ray", reason="Ray is the optional extra 'sweep' (pip install -e '.[sweep]')")
+    from pendulum_core import cluster
+
+    ray = cluster.start(num_cpus=2)
+    yield ray
+    ray.shutdown()

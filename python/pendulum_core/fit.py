@@ -1,0 +1,438 @@
+"""Fitting the model to a person: CMA-ES on the distance of distance.py, each generation on Ray.
+
+    python -m pendulum_core.fit --target subject:3 --controller classical
+    python -m pendulum_core.fit --target group:Young:Open --controller learned --free w_omega=0.01:1:log
+
+A candidate is a set of free parameters, each in [low, high] (optionally on a log scale); CMA-ES
+searches their unit cube (Hansen's `cma`, bounds by its own transform). Its value is the median
+profile of `runs` closed-loop runs of (t_skip + seconds) s, under fixed seeds (common random
+numbers, so that two candidates differ only by their parameters), against the target's profile.
+A run that falls makes the candidate FALL_PENALTY + its fraction of fallen runs.
+
+- classical: tau_nc = -kp y_theta - kd y_omega - ki int y_theta on the delayed, noisy observation;
+  gains kp, kd, ki in units of m g l (1, s, 1/s). A candidate is a few C++ simulations.
+- learned: every candidate trains a controller with build/train on the base config plus the
+  candidate's --set overrides (route (a) of issue 10), then simulates its best actor.
+
+Free parameters are model fields (`noise_amplitude`, `sensory_delay`, the reward weights
+`w_omega`, `w_tau`, ...), the gains `kp`, `kd`, `ki`, or dotted trainer keys (`agent.actor_lr`).
+
+Writes to --out: best_config.json (the base trainer config with the fit's values: the gains as
+train.reference_kp/kd/ki), history.csv (one row per candidate), convergence.png, fit.json, and
+report.md/.html against the person with the report's figures."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import dataclasses
+import io
+import json
+import math
+import os
+import pathlib
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import distance as dist
+from .params import param_names, params_from_dict
+from .simulation import ClassicalController, simulate
+from .sway import MODEL_T_SKIP_S
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+FALL_PENALTY = 100.0
+GAINS = ("kp", "kd", "ki")  # classical gains, units of m g l
+
+
+@dataclass(frozen=True)
+class FreeParameter:
+    name: str  # model field, kp/kd/ki, or a dotted trainer key
+    low: float
+    high: float
+    log: bool = False  # searched on a log scale
+
+    def to_unit(self, value: float) -> float:
+        lo, hi, v = (np.log(x) for x in (self.low, self.high, value)) if self.log else (self.low, self.high, value)
+        return float(np.clip((v - lo) / (hi - lo), 0.0, 1.0))
+
+    def from_unit(self, u: float) -> float:
+        u = float(np.clip(u, 0.0, 1.0))
+        if u in (0.0, 1.0):  # the bounds exactly, not exp(log(x))
+            return self.low if u == 0.0 else self.high
+        if self.log:
+            return float(np.exp(np.log(self.low) + u * (np.log(self.high) - np.log(self.low))))
+        return self.low + u * (self.high - self.low)
+
+
+def parse_free(spec: str) -> FreeParameter:
+    """NAME=LOW:HIGH[:log]."""
+    name, sep, rest = spec.partition("=")
+    parts = rest.split(":")
+    if not sep or len(parts) not in (2, 3) or (len(parts) == 3 and parts[2] != "log"):
+        raise ValueError(f"--free {spec!r}: expected NAME=LOW:HIGH or NAME=LOW:HIGH:log")
+    try:
+        low, high = float(parts[0]), float(parts[1])
+    except ValueError:
+        raise ValueError(f"--free {spec!r}: LOW and HIGH must be numbers") from None
+    log = len(parts) == 3
+    if not (np.isfinite(low) and np.isfinite(high) and low < high) or (log and low <= 0):
+        raise ValueError(f"--free {spec!r}: need LOW < HIGH (and LOW > 0 on a log scale)")
+    return FreeParameter(name, low, high, log)
+
+
+# Default free parameters. Bounds: physiological ranges around Peterka 2002's fits and the
+# stance model's spec. The loop delay is 100-250 ms (Peterka 2002 fits about 170 ms); the
+# passive stiffness stays below m g l (700 N m/rad; Loram & Lakie 2002 measure 0.6-0.9 m g l
+# in total, of which the intrinsic part is below m g l).
+COMMON_FREE = (
+    FreeParameter("noise_amplitude", 0.1, 10.0, True),
+    FreeParameter("muscle_time_constant", 0.02, 0.4, True),
+    FreeParameter("sensory_delay", 0.1, 0.25),
+    FreeParameter("sensory_noise_theta", 1e-5, 3e-3, True),
+    FreeParameter("sensory_noise_omega", 1e-5, 3e-2, True),
+    FreeParameter("slow_disturbance", 0.05, 10.0, True),
+    FreeParameter("slow_time_constant", 0.3, 60.0, True),
+    FreeParameter("stiffness", 1.0, 600.0, True),
+    FreeParameter("damping", 0.1, 100.0, True),
+)
+CLASSICAL_FREE = COMMON_FREE + (FreeParameter("kp", 0.5, 4.0, True), FreeParameter("kd", 0.05, 2.0, True))
+LEARNED_FREE = (
+    FreeParameter("noise_amplitude", 0.1, 10.0, True),
+    FreeParameter("muscle_time_constant", 0.02, 0.4, True),
+    FreeParameter("slow_disturbance", 0.05, 10.0, True),
+    FreeParameter("w_omega", 0.01, 10.0, True),
+    FreeParameter("w_tau", 1e-4, 1.0, True),
+)
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    distance: float
+    terms: dict[str, float]  # distance.Distance.terms, empty when a run fell
+    fell: int  # runs that fell
+    values: dict[str, float]  # the model's median measures, empty when a run fell
+
+
+@dataclass
+class Problem:
+    """Everything a worker needs to evaluate a candidate (pickled to Ray once)."""
+
+    controller: str  # classical or learned
+    base_config: dict  # a trainer config (env may name a preset)
+    free: tuple[FreeParameter, ...]
+    target: dist.SwayProfile
+    weights: dist.Weights = field(default_factory=dist.Weights)
+    seeds: tuple[int, ...] = (1, 2, 3, 4)
+    seconds: float = 60.0  # analysed per run, after MODEL_T_SKIP_S
+    train_exe: str = str(ROOT / "build" / "train")
+    work_dir: str = ""  # learned: where candidates train
+
+    def values(self, unit_x) -> dict[str, float]:
+        return {p.name: p.from_unit(u) for p, u in zip(self.free, unit_x)}
+
+    def config(self, values: dict[str, float]) -> dict:
+        """The base trainer config with `values` in place."""
+        cfg = json.loads(json.dumps(self.base_config))
+        for name, v in values.items():
+            if name in GAINS:
+                cfg.setdefault("train", {})[f"reference_{name}"] = v
+            elif "." in name:
+                section, key = name.split(".", 1)
+                cfg.setdefault(section, {})[key] = v
+            else:
+                cfg.setdefault("env", {})[name] = v
+        return cfg
+
+    def evaluate(self, unit_x, tag: str = "") -> Evaluation:
+        cfg = self.config(self.values(unit_x))
+        params = params_from_dict(cfg.get("env", {}))
+        if self.controller == "classical":
+            train = cfg.get("train", {})
+            policy = ClassicalController.relative(params, *(train.get(f"reference_{g}", d)
+                                                            for g, d in zip(GAINS, (1.3, 0.3, 0.0))))
+        else:
+            policy = self._train(cfg, tag)
+            if policy is None:
+                return Evaluation(FALL_PENALTY + 1.0, {}, len(self.seeds), {})
+        return score(params, policy, self.target, seeds=self.seeds, seconds=self.seconds, weights=self.weights)
+
+    def _train(self, cfg: dict, tag: str):
+        from ._core import load_mlp
+
+        run_dir = pathlib.Path(self.work_dir) / tag
+        cfg = json.loads(json.dumps(cfg))
+        cfg.setdefault("output", {}).update(run_dir=str(run_dir), progress=False)
+        if run_dir.exists():
+            shutil.rmtree(run_dir)
+        run_dir.parent.mkdir(parents=True, exist_ok=True)
+        cfg_path = run_dir.parent / f"{tag}.json"
+        cfg_path.write_text(json.dumps(cfg))
+        result = subprocess.run([self.train_exe, "--config", str(cfg_path)], capture_output=True, text=True)
+        if result.returncode != 0:
+            raise RuntimeError(f"{self.train_exe} --config {cfg_path} failed ({result.returncode}): "
+                               f"{result.stderr.strip().splitlines()[-1:]}")
+        (run_dir / "checkpoint.pt").unlink(missing_ok=True)  # the replay buffer: tens of MB per candidate
+        return load_mlp(str(run_dir / "actor_best.txt"))
+
+
+def score(params, policy, target: dist.SwayProfile, *, seeds, seconds: float = 60.0,
+          weights: dist.Weights = dist.Weights()) -> Evaluation:
+    """Distance of the median profile of closed-loop runs (one per seed) to the target."""
+    trajectories = [simulate(params, policy=policy, duration=MODEL_T_SKIP_S + seconds, seed=int(s)) for s in seeds]
+    fell = sum(t.terminated for t in trajectories)
+    if fell:
+        return Evaluation(FALL_PENALTY + fell / len(seeds), {}, fell, {})
+    model = dist.median_profile([dist.run_profile(t) for t in trajectories])
+    d = dist.distance(model, target, weights)
+    return Evaluation(d.total, d.terms, 0, model.values)
+
+
+def simulated_target(params, policy, *, seeds, seconds: float = 60.0, name: str = "simulated person") -> dist.Target:
+    """A stand-in person: the model itself, recorded like the model (the known-answer test)."""
+    trajectories = [simulate(params, policy=policy, duration=MODEL_T_SKIP_S + seconds, seed=int(s)) for s in seeds]
+    if any(t.terminated for t in trajectories):
+        raise ValueError("the stand-in person fell")
+    return dist.Target(name, dist.median_profile([dist.run_profile(t) for t in trajectories]),
+                       tuple(f"seed {s}" for s in seeds), ())
+
+
+@dataclass(frozen=True)
+class FitResult:
+    best: dict[str, float]  # the free parameters' fitted values
+    evaluation: Evaluation
+    config: dict  # base config with best in place
+    history: list[dict]  # one row per candidate
+    evaluations: int
+    generations: int
+    seconds: float  # wall clock
+    stop: dict  # why CMA-ES stopped
+    best_tag: str  # the best candidate's name (learned: its run directory under Problem.work_dir)
+
+
+def minimise(problem: Problem, *, x0: dict[str, float] | None = None, sigma0: float = 0.25, popsize: int | None = None,
+             max_evals: int = 1500, seed: int = 0, tolfun: float = 1e-3, ray=None, progress=None) -> FitResult:
+    """CMA-ES over the unit cube of problem.free. x0 (default: the base config's values,
+    clipped into the bounds). With `ray`, each generation is evaluated in parallel tasks."""
+    import cma
+
+    start_values = _base_values(problem) if x0 is None else {**_base_values(problem), **x0}
+    u0 = [p.to_unit(start_values[p.name]) for p in problem.free]
+    opts = {"bounds": [0.0, 1.0], "seed": seed + 1, "maxfevals": max_evals, "verbose": -9, "tolfun": tolfun,
+            "tolx": 1e-4}
+    if popsize:
+        opts["popsize"] = popsize
+    es = cma.CMAEvolutionStrategy(u0, sigma0, opts)
+    evaluate = _parallel_evaluator(problem, ray)
+    history: list[dict] = []
+    best: tuple[float, list[float], Evaluation, str] | None = None
+    t0 = time.perf_counter()
+    generation = 0
+    while not es.stop():
+        xs = es.ask()
+        tags = [f"g{generation:03d}-c{i:02d}" for i in range(len(xs))]
+        evals = evaluate(xs, tags)
+        es.tell(xs, [e.distance for e in evals])
+        for x, e, tag in zip(xs, evals, tags):
+            history.append({"generation": generation, "candidate": tag, **problem.values(x), "distance": e.distance,
+                            "fell": e.fell, **{f"term_{k}": v for k, v in e.terms.items()}})
+            if best is None or e.distance < best[0]:
+                best = (e.distance, list(x), e, tag)
+        generation += 1
+        if progress:
+            progress(generation, es.countevals, best[0], time.perf_counter() - t0, max_evals)
+    values = problem.values(best[1])
+    return FitResult(values, best[2], problem.config(values), history, es.countevals, generation,
+                     time.perf_counter() - t0, dict(es.stop()), best[3])
+
+
+def _base_values(problem: Problem) -> dict[str, float]:
+    cfg = problem.base_config
+    params = params_from_dict(cfg.get("env", {}))
+    out = {}
+    for p in problem.free:
+        if p.name in GAINS:
+            out[p.name] = cfg.get("train", {}).get(f"reference_{p.name}", {"kp": 1.3, "kd": 0.3, "ki": 0.0}[p.name])
+        elif "." in p.name:
+            section, key = p.name.split(".", 1)
+            out[p.name] = cfg.get(section, {}).get(key, math.sqrt(p.low * p.high) if p.log else (p.low + p.high) / 2)
+        else:
+            out[p.name] = getattr(params, p.name)
+        if p.log and out[p.name] <= 0:
+            out[p.name] = p.low
+    return out
+
+
+def _parallel_evaluator(problem: Problem, ray):
+    if ray is None:
+        return lambda xs, tags: [problem.evaluate(x, t) for x, t in zip(xs, tags)]
+    ref = ray.put(problem)
+    workers = max(1, int(ray.cluster_resources().get("CPU", 1)))
+
+    @ray.remote(num_cpus=1, max_retries=3)
+    def chunk(problem, xs, tags):
+        return [problem.evaluate(x, t) for x, t in zip(xs, tags)]
+
+    def evaluate(xs, tags):
+        # classical: one task per worker, a few ms each; learned: one training per task.
+        n = len(xs) if problem.controller == "learned" else min(workers, len(xs))
+        parts = np.array_split(np.arange(len(xs)), n)
+        futures = [chunk.remote(ref, [xs[i] for i in idx], [tags[i] for i in idx]) for idx in parts if idx.size]
+        return [e for part in ray.get(futures) for e in part]
+
+    return evaluate
+
+
+# --- command line -------------------------------------------------------------------------
+
+def validate_free(free, controller: str) -> None:
+    names = set(param_names())
+    seen = set()
+    for p in free:
+        if p.name in seen:
+            raise ValueError(f"--free {p.name}: given twice")
+        seen.add(p.name)
+        if p.name in GAINS:
+            if controller != "classical":
+                raise ValueError(f"--free {p.name}: gains are free parameters of the classical controller only")
+        elif "." in p.name:
+            if controller != "learned":
+                raise ValueError(f"--free {p.name}: trainer keys are free parameters of the learned controller only")
+        elif p.name not in names:
+            from .params import _unknown
+            raise _unknown(p.name, names, "free parameter")
+
+
+def write_outputs(out: pathlib.Path, problem: Problem, target: dist.Target, result: FitResult, meta: dict,
+                  trials=()) -> None:
+    from .fit_report import write_report
+
+    out.mkdir(parents=True, exist_ok=True)
+    _atomic_text(out / "best_config.json", json.dumps(result.config, indent=2) + "\n")
+    columns = list(dict.fromkeys(k for row in result.history for k in row))
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=columns, restval="")
+    writer.writeheader()
+    writer.writerows(result.history)
+    _atomic_text(out / "history.csv", buf.getvalue())
+    summary = {**meta, "target": {"name": target.name, "trials": list(target.trials), "subjects": list(target.subjects),
+                                  "values": target.profile.values},
+               "best": result.best, "distance": result.evaluation.distance, "terms": result.evaluation.terms,
+               "model_values": result.evaluation.values, "evaluations": result.evaluations,
+               "generations": result.generations, "seconds": round(result.seconds, 2),
+               "stop": {k: (v if isinstance(v, (int, float, str)) else str(v)) for k, v in result.stop.items()},
+               "free": [dataclasses.asdict(p) for p in problem.free]}
+    _atomic_text(out / "fit.json", json.dumps(summary, indent=2) + "\n")
+    write_report(out, problem, target, result, trials=trials)
+
+
+def _atomic_text(path: pathlib.Path, text: str) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=".tmp")
+    with os.fdopen(fd, "w") as f:
+        f.write(text)
+    os.replace(tmp, path)
+
+
+def _load_base(path: str) -> dict:
+    p = pathlib.Path(path)
+    if not p.is_file():
+        raise ValueError(f"--base {path}: no such config file")
+    try:
+        cfg = json.loads(p.read_text())
+    except json.JSONDecodeError as e:
+        raise ValueError(f"--base {path}: not valid JSON ({e})") from None
+    params_from_dict(cfg.get("env", {}))  # fails early, naming the key
+    return cfg
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m pendulum_core.fit", description=__doc__.split("\n\n")[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--target", required=True, help="subject:N[:Open|Closed] or group:Young|Old[:Open|Closed]")
+    ap.add_argument("--controller", choices=("classical", "learned"), default="classical")
+    ap.add_argument("--base", default=None,
+                    help="trainer config to start from (default configs/delayed.json)")
+    ap.add_argument("--free", action="append", default=None, metavar="NAME=LOW:HIGH[:log]",
+                    help="a free parameter (repeatable); default: the controller's list (see --list-free)")
+    ap.add_argument("--fix", action="append", default=[], metavar="NAME",
+                    help="drop a parameter from the default free list (repeatable)")
+    ap.add_argument("--list-free", action="store_true", help="print the default free parameters and exit")
+    ap.add_argument("--data", default=str(ROOT.parent / "shared" / "data"), help="folder with hbedb/")
+    ap.add_argument("--out", default=None, help="output folder (default runs/fits/TARGET-CONTROLLER)")
+    ap.add_argument("--runs", type=int, default=4, help="model runs per candidate (seeds 1..N)")
+    ap.add_argument("--seconds", type=float, default=60.0, help="analysed seconds per run, after 5 s dropped")
+    ap.add_argument("--max-evals", type=int, default=None, help="candidates (default 1500 classical, 48 learned)")
+    ap.add_argument("--popsize", type=int, default=None)
+    ap.add_argument("--sigma0", type=float, default=0.25, help="initial CMA-ES step, in units of each range")
+    ap.add_argument("--seed", type=int, default=0, help="seeds CMA-ES")
+    ap.add_argument("--workers", type=int, default=None, help="local Ray workers (default: every core)")
+    ap.add_argument("--address", default=None, help="Ray cluster address (default: a local Ray)")
+    ap.add_argument("--no-ray", action="store_true", help="evaluate in this process")
+    ap.add_argument("--train", default=str(ROOT / "build" / "train"), help="build/train (learned controller)")
+    args = ap.parse_args(argv)
+    defaults = CLASSICAL_FREE if args.controller == "classical" else LEARNED_FREE
+    if args.list_free:
+        for p in defaults:
+            print(f"{p.name}={p.low:g}:{p.high:g}{':log' if p.log else ''}")
+        return 0
+    try:
+        free = tuple(parse_free(s) for s in args.free) if args.free else defaults
+        unknown_fix = [n for n in args.fix if n not in {p.name for p in free}]
+        if unknown_fix:
+            raise ValueError(f"--fix {unknown_fix}: not free parameters ({[p.name for p in free]})")
+        free = tuple(p for p in free if p.name not in args.fix)
+        validate_free(free, args.controller)
+        base_path = args.base or str(ROOT / "configs" / "delayed.json")
+        base = _load_base(base_path)
+        target = dist.parse_target(args.target, args.data)
+        if args.runs < 1:
+            raise ValueError(f"--runs must be >= 1, got {args.runs}")
+        if args.controller == "learned" and not os.access(args.train, os.X_OK):
+            raise ValueError(f"--train {args.train}: not an executable (build it with tools/setup.sh)")
+    except (ValueError, FileNotFoundError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    out = pathlib.Path(args.out or ROOT / "runs" / "fits" /
+                       f"{args.target.replace(':', '-').lower()}-{args.controller}")
+    out.mkdir(parents=True, exist_ok=True)
+    problem = Problem(args.controller, base, free, target.profile, seeds=tuple(range(1, args.runs + 1)),
+                      seconds=args.seconds, train_exe=str(pathlib.Path(args.train).resolve()),
+                      work_dir=str((out / "candidates").resolve()))
+    max_evals = args.max_evals or (1500 if args.controller == "classical" else 48)
+    log = lambda msg: print(f"[fit] {msg}", file=sys.stderr, flush=True)  # noqa: E731
+    log(f"target: {target.name} ({len(target.trials)} trials); {args.controller} controller; "
+        f"{len(free)} free parameters: {', '.join(p.name for p in free)}")
+    ray = None
+    if not args.no_ray:
+        from . import cluster
+        ray = cluster.start(args.address, args.workers)
+        log(cluster.describe(ray))
+
+    last = [-1e9]
+
+    def progress(generation, evals, best, elapsed, budget):
+        if elapsed - last[0] < 2.0 and evals < budget:  # a line every 2 s at most
+            return
+        last[0] = elapsed
+        left = elapsed / evals * max(0, budget - evals)
+        log(f"generation {generation}: {evals}/{budget} candidates, best distance {best:.4f}, "
+            f"{elapsed:.1f} s, at most ~{left:.0f} s left")
+
+    result = minimise(problem, sigma0=args.sigma0, popsize=args.popsize, max_evals=max_evals, seed=args.seed,
+                      ray=ray, progress=progress)
+    meta = {"controller": args.controller, "base": base_path, "runs": args.runs, "seconds_per_run": args.seconds,
+            "cma_seed": args.seed, "command": " ".join(["python -m pendulum_core.fit", *(argv or sys.argv[1:])])}
+    trials = [t for t in dist.all_trials(args.data) if t.name in target.trials]
+    write_outputs(out, problem, target, result, meta, trials)
+    log(f"best distance {result.evaluation.distance:.4f} after {result.evaluations} candidates in "
+        f"{result.seconds:.1f} s; wrote {out}/best_config.json, history.csv, convergence.png, report.html")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
