@@ -216,8 +216,9 @@ def sweep_measures(summary, *, measures=SWEEP_FIGURE_MEASURES) -> Figure:
     people's 5th-95th percentile range shaded where the reference has one. Numeric parameters that
     span a factor of 5 or more get a log axis; others (strings, booleans) are categories."""
     rows = [m for m in measures if m in summary.measures] or list(summary.measures)[:6]
-    cols = list(summary.params) or ["point"]
-    fig = Figure(figsize=(3.2 * len(cols) + 0.6, 2.1 * max(len(rows), 1) + 0.6))
+    varied = [k for k, v in summary.params.items() if len(set(v.tolist())) > 1]
+    cols = varied or list(summary.params)[:1] or ["point"]
+    fig = Figure(figsize=(3.2 * len(cols) + 0.6, 2.1 * max(len(rows), 1) + 0.6), layout="constrained")
     axes = fig.subplots(max(len(rows), 1), len(cols), squeeze=False, sharex="col")
     n = len(summary.ids)
     for j, name in enumerate(cols):
@@ -258,5 +259,4 @@ def sweep_measures(summary, *, measures=SWEEP_FIGURE_MEASURES) -> Figure:
     if banded:
         axes[banded[0], 0].legend(fontsize=7, loc="best")
     fig.suptitle(f"Sweep: {n} point{'s' if n != 1 else ''}", fontsize=10)
-    fig.tight_layout()
     return fig
