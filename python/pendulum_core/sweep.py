@@ -668,8 +668,8 @@ def main(argv: list[str] | None = None) -> int:
     def stop(signum, frame):  # SIGTERM as Ctrl-C: Ray is shut down, the workers and trainers with it
         raise KeyboardInterrupt
 
-    signal.signal(signal.SIGTERM, stop)
     ray = cluster.start(args.address, args.workers)
+    previous = signal.signal(signal.SIGTERM, stop)  # after Ray's start, which installs a handler of its own
     log(f"{sweep.path.name}: {total} points, {len(results)} done, {len(todo)} to train into {sweep.out} "
         f"({cluster.describe(ray)})")
     task = ray.remote(num_cpus=1, max_retries=args.retries, retry_exceptions=[TrainerKilled])(run_point)
@@ -710,6 +710,7 @@ def main(argv: list[str] | None = None) -> int:
         write_summary(sweep, results, figure=True)
         ray.shutdown()
         os.close(lock_fd)
+        signal.signal(signal.SIGTERM, previous)
     elapsed = time.perf_counter() - start
     if failed:
         log(f"{len(results)}/{total} done, {len(failed)} failed ({', '.join(failed)}); "

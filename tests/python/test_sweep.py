@@ -432,6 +432,25 @@ def test_a_sweep_killed_mid_point_loses_no_finished_point_and_counts_no_unfinish
     assert json.loads(pathlib.Path(long_point, "summary.json").read_text())["total_steps"] == 8000
 
 
+def test_sigterm_stops_a_sweep_cleanly(train_exe, ray_ok, base, tmp_path):
+    f = write_sweep(tmp_path, grid={"env.filter_factor": [0.3, 0.6]}, set={"train.total_steps": 15000})
+    out = tmp_path / "out"
+    proc = start_sweep(tmp_path, f, "--workers", "2")
+    try:
+        wait_for(lambda: trainers(out), 120, "a trainer")
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(timeout=60) == 130
+        log = (tmp_path / "sweep.log").read_text()
+        assert "interrupted: 0/2 points done; run the same command to go on" in log, log
+        # Ray shut down: no trainer, no Ray process left in the sweep's session.
+        wait_for(lambda: not trainers(out), 10, "the trainers to stop")
+        with pytest.raises(ProcessLookupError):
+            os.killpg(proc.pid, 0)
+    finally:
+        kill_session(proc)
+    assert not results(out)
+
+
 def test_a_worker_or_trainer_killed_mid_point_is_retried_and_the_sweep_finishes(train_exe, ray_ok, base, tmp_path):
     f = write_sweep(tmp_path, grid={"env.filter_factor": [0.3, 0.6]}, set={"train.total_steps": 15000})
     out = tmp_path / "out"
