@@ -629,6 +629,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--train", help="the trainer executable (default: build/train of the repository)")
     ap.add_argument("--retries", type=int, default=3, help="tries after a worker or trainer dies (default 3)")
     args = ap.parse_args(argv)
+    lock_fd = None
     try:
         if args.address and args.workers is not None:
             raise SweepError("--workers sets a local Ray's size; a cluster's (--address) is its own")
@@ -651,6 +652,8 @@ def main(argv: list[str] | None = None) -> int:
             results[point.id] = result
     except SweepError as e:
         print(f"error: {e}", file=sys.stderr)
+        if lock_fd is not None:
+            os.close(lock_fd)
         return 2
     write_atomically(sweep.out / "points.json", json.dumps(
         {"sweep": str(sweep.path), "base": str(sweep.base), "set": sweep.fixed, "eval": sweep.evaluation,

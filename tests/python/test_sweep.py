@@ -400,6 +400,14 @@ def test_a_sweep_trains_every_point_writes_the_summary_and_resumes(train_exe, ra
     assert [e["step"] for e in evals if e["type"] == "eval"] == [1500]
     assert [float(row["env.filter_factor"]) for row in read_csv(out / "summary.csv")] == [0.9, 0.7, 0.5, 0.3]
 
+    # The base config changed under the done points: stopped, naming the key, nothing trained.
+    base.write_text(json.dumps({**SHORT, "train": {**SHORT["train"], "learning_starts": 600}}))
+    before = mtimes(out, "result.json")
+    r = run_sweep(tmp_path, f)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
+    assert "was trained with another config (train.learning_starts: 500 then, 600 now)" in r.stderr
+    assert mtimes(out, "result.json") == before
+
 
 def test_a_sweep_killed_mid_point_loses_no_finished_point_and_counts_no_unfinished_one(
         train_exe, ray_ok, base, tmp_path):
