@@ -12,7 +12,7 @@ A run that falls makes the candidate FALL_PENALTY + its fraction of fallen runs.
 - classical: tau_nc = -kp y_theta - kd y_omega - ki int y_theta on the delayed, noisy observation;
   gains kp, kd, ki in units of m g l (1, s, 1/s). A candidate is a few C++ simulations.
 - learned: every candidate trains a controller with build/train on the base config plus the
-  candidate's --set overrides (route (a) of issue 10), then simulates its best actor.
+  candidate's --set overrides (route (a) of issue 10), then simulates its final actor (as the report does).
 
 Free parameters are model fields (`noise_amplitude`, `sensory_delay`, the reward weights
 `w_omega`, `w_tau`, ...), the gains `kp`, `kd`, `ki`, or dotted trainer keys (`agent.actor_lr`).
@@ -102,12 +102,17 @@ COMMON_FREE = (
     FreeParameter("damping", 0.1, 100.0, True),
 )
 CLASSICAL_FREE = COMMON_FREE + (FreeParameter("kp", 0.5, 4.0, True), FreeParameter("kd", 0.05, 2.0, True))
+# Learned: the model's noises and muscle, the reward weights, and the actor's smoothness
+# weights (CAPS, Mysore et al. 2021), which decide how much of its cost a policy buys with fast
+# torque changes: a person's COP moves at 4-8 mm/s.
 LEARNED_FREE = (
     FreeParameter("noise_amplitude", 0.1, 10.0, True),
     FreeParameter("muscle_time_constant", 0.02, 0.4, True),
     FreeParameter("slow_disturbance", 0.05, 10.0, True),
     FreeParameter("w_omega", 0.01, 10.0, True),
     FreeParameter("w_tau", 1e-4, 1.0, True),
+    FreeParameter("agent.smooth_temporal", 0.3, 300.0, True),
+    FreeParameter("agent.smooth_spatial", 0.1, 30.0, True),
 )
 
 
@@ -174,11 +179,13 @@ class Problem:
         cfg_path = run_dir.parent / f"{tag}.json"
         cfg_path.write_text(json.dumps(cfg))
         result = subprocess.run([self.train_exe, "--config", str(cfg_path)], capture_output=True, text=True)
+        if result.returncode == 3:  # the losses went non-finite: a candidate that cannot be trained
+            return None
         if result.returncode != 0:
             raise RuntimeError(f"{self.train_exe} --config {cfg_path} failed ({result.returncode}): "
                                f"{result.stderr.strip().splitlines()[-1:]}")
         (run_dir / "checkpoint.pt").unlink(missing_ok=True)  # the replay buffer: tens of MB per candidate
-        return load_mlp(str(run_dir / "actor_best.txt"))
+        return load_mlp(str(run_dir / "actor_last.txt"))
 
 
 def score(params, policy, target: dist.SwayProfile, *, seeds, seconds: float = 60.0,
@@ -216,9 +223,11 @@ class FitResult:
 
 
 def minimise(problem: Problem, *, x0: dict[str, float] | None = None, sigma0: float = 0.25, popsize: int | None = None,
-             max_evals: int = 1500, seed: int = 0, tolfun: float = 1e-3, ray=None, progress=None) -> FitResult:
+             max_evals: int = 1500, seed: int = 0, tolfun: float = 1e-3, ray=None, progress=None,
+             on_generation=None) -> FitResult:
     """CMA-ES over the unit cube of problem.free. x0 (default: the base config's values,
-    clipped into the bounds). With `ray`, each generation is evaluated in parallel tasks."""
+    clipped into the bounds). With `ray`, each generation is evaluated in parallel tasks;
+    on_generation(history) is called after each (to keep a partial history on disk)."""
     import cma
 
     start_values = _base_values(problem) if x0 is None else {**_base_values(problem), **x0}
@@ -246,6 +255,8 @@ def minimise(problem: Problem, *, x0: dict[str, float] | None = None, sigma0: fl
         generation += 1
         if progress:
             progress(generation, es.countevals, best[0], time.perf_counter() - t0, max_evals)
+        if on_generation:
+            on_generation(history)
     values = problem.values(best[1])
     return FitResult(values, best[2], problem.config(values), history, es.countevals, generation,
                      time.perf_counter() - t0, dict(es.stop()), best[3])
@@ -314,12 +325,7 @@ def write_outputs(out: pathlib.Path, problem: Problem, target: dist.Target, resu
 
     out.mkdir(parents=True, exist_ok=True)
     _atomic_text(out / "best_config.json", json.dumps(result.config, indent=2) + "\n")
-    columns = list(dict.fromkeys(k for row in result.history for k in row))
-    buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=columns, restval="")
-    writer.writeheader()
-    writer.writerows(result.history)
-    _atomic_text(out / "history.csv", buf.getvalue())
+    write_history(out / "history.csv", result.history)
     summary = {**meta, "target": {"name": target.name, "trials": list(target.trials), "subjects": list(target.subjects),
                                   "values": target.profile.values},
                "best": result.best, "distance": result.evaluation.distance, "terms": result.evaluation.terms,
@@ -329,6 +335,16 @@ def write_outputs(out: pathlib.Path, problem: Problem, target: dist.Target, resu
                "free": [dataclasses.asdict(p) for p in problem.free]}
     _atomic_text(out / "fit.json", json.dumps(summary, indent=2) + "\n")
     write_report(out, problem, target, result, trials=trials)
+
+
+def write_history(path: pathlib.Path, history: list[dict]) -> None:
+    """One CSV row per candidate, replaced atomically."""
+    columns = list(dict.fromkeys(k for row in history for k in row))
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=columns, restval="")
+    writer.writeheader()
+    writer.writerows(history)
+    _atomic_text(path, buf.getvalue())
 
 
 def _atomic_text(path: pathlib.Path, text: str) -> None:
@@ -348,6 +364,16 @@ def _load_base(path: str) -> dict:
         raise ValueError(f"--base {path}: not valid JSON ({e})") from None
     params_from_dict(cfg.get("env", {}))  # fails early, naming the key
     return cfg
+
+
+def _resolve(train_exe: str, config_path: str) -> dict:
+    """The trainer's resolved config (presets applied, defaults filled in)."""
+    if not os.access(train_exe, os.X_OK):
+        raise ValueError(f"--train {train_exe}: not an executable (build it with tools/setup.sh)")
+    result = subprocess.run([train_exe, "--config", config_path, "--dump-config"], capture_output=True, text=True)
+    if result.returncode != 0:
+        raise ValueError(result.stderr.strip().removeprefix("error: "))
+    return json.loads(result.stdout)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -389,11 +415,11 @@ def main(argv: list[str] | None = None) -> int:
         validate_free(free, args.controller)
         base_path = args.base or str(ROOT / "configs" / "delayed.json")
         base = _load_base(base_path)
+        if args.controller == "learned":
+            base = _resolve(args.train, base_path)  # every trainer default, so that x0 is the base's
         target = dist.parse_target(args.target, args.data)
         if args.runs < 1:
             raise ValueError(f"--runs must be >= 1, got {args.runs}")
-        if args.controller == "learned" and not os.access(args.train, os.X_OK):
-            raise ValueError(f"--train {args.train}: not an executable (build it with tools/setup.sh)")
     except (ValueError, FileNotFoundError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
@@ -424,7 +450,7 @@ def main(argv: list[str] | None = None) -> int:
             f"{elapsed:.1f} s, at most ~{left:.0f} s left")
 
     result = minimise(problem, sigma0=args.sigma0, popsize=args.popsize, max_evals=max_evals, seed=args.seed,
-                      ray=ray, progress=progress)
+                      ray=ray, progress=progress, on_generation=lambda h: write_history(out / "history.csv", h))
     meta = {"controller": args.controller, "base": base_path, "runs": args.runs, "seconds_per_run": args.seconds,
             "cma_seed": args.seed, "command": " ".join(["python -m pendulum_core.fit", *(argv or sys.argv[1:])])}
     trials = [t for t in dist.all_trials(args.data) if t.name in target.trials]

@@ -24,7 +24,7 @@ def _policy(problem, result):
         return params, ClassicalController.relative(params, train.get("reference_kp", 1.3),
                                                     train.get("reference_kd", 0.3), train.get("reference_ki", 0.0))
     from ._core import load_mlp
-    return params, load_mlp(str(pathlib.Path(problem.work_dir) / result.best_tag / "actor_best.txt"))
+    return params, load_mlp(str(pathlib.Path(problem.work_dir) / result.best_tag / "actor_last.txt"))
 
 
 def write_report(out: pathlib.Path, problem, target: dist.Target, result, *, trials=()) -> None:
@@ -50,8 +50,10 @@ def write_report(out: pathlib.Path, problem, target: dist.Target, result, *, tri
         figures += ["psd.png", "traces.png"]
 
     lines = [f"# Fit: {md_text(target.name)}, {problem.controller} controller", ""]
+    names = ", ".join(target.trials) if len(target.trials) <= 6 else \
+        f"{', '.join(target.trials[:3])}, ... {target.trials[-1]}; subjects {', '.join(map(str, target.subjects))}"
     lines.append(f"Target: {md_text(target.name)}, the median of {len(target.trials)} trial(s) "
-                 f"({md_text(', '.join(target.trials))}). Model: the median of {len(problem.seeds)} runs of "
+                 f"({md_text(names)}). Model: the median of {len(problem.seeds)} runs of "
                  f"{problem.seconds:g} s after {MODEL_T_SKIP_S:g} s dropped, COP low-passed at "
                  f"{dist.MODEL_LOWPASS_HZ:g} Hz like the recordings.")
     lines.append("")
