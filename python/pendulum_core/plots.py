@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib import colormaps
 from matplotlib.figure import Figure
+from matplotlib.ticker import NullFormatter
 
 from .reference import ReferenceTable
 from .simulation import Trajectory
@@ -212,9 +213,10 @@ SWEEP_FIGURE_MEASURES = ("cost_vs_classical", "survival", "ap_rms_mm", "ap_mean_
 
 def sweep_measures(summary, *, measures=SWEEP_FIGURE_MEASURES) -> Figure:
     """Each measure (a row) against each swept parameter (a column), one dot per done point of a
-    sweep (pendulum_core.sweep.SweepSummary), the mean over the other parameters as a line, and the
-    people's 5th-95th percentile range shaded where the reference has one. Numeric parameters that
-    span a factor of 5 or more get a log axis; others (strings, booleans) are categories."""
+    sweep (pendulum_core.sweep.SweepSummary), the median over the other parameters as a line where
+    the parameter takes few values (a grid), and the people's 5th-95th percentile range shaded
+    where the reference has one. Numeric parameters that span a factor of 5 or more get a log axis;
+    others (strings, booleans) are categories. Parameters with one value get no column."""
     rows = [m for m in measures if m in summary.measures] or list(summary.measures)[:6]
     varied = [k for k, v in summary.params.items() if len(set(v.tolist())) > 1]
     cols = varied or list(summary.params)[:1] or ["point"]
@@ -227,11 +229,13 @@ def sweep_measures(summary, *, measures=SWEEP_FIGURE_MEASURES) -> Figure:
         if numeric:
             x = raw.astype(float)
             finite = x[np.isfinite(x)]
-            logx = finite.size and finite.min() > 0 and finite.max() >= 5 * finite.min()
+            logx = bool(finite.size and finite.min() > 0 and finite.max() >= 5 * finite.min())
         else:
             categories = list(dict.fromkeys(raw))
             x = np.array([categories.index(v) for v in raw], dtype=float)
             logx = False
+        levels = np.unique(x[np.isfinite(x)])
+        grid = levels.size <= max(10, n // 3)
         for i, m in enumerate(rows):
             ax = axes[i, j]
             y = summary.measures[m]
@@ -239,17 +243,20 @@ def sweep_measures(summary, *, measures=SWEEP_FIGURE_MEASURES) -> Figure:
                 lo, hi = summary.healthy[m]
                 ax.axhspan(lo, hi, color=BAND, alpha=0.5, lw=0, label="people, p5-p95")
             ax.plot(x, y, "o", color=MODEL, ms=3.5, alpha=0.6)
-            levels = np.unique(x[np.isfinite(x)])
-            if levels.size <= max(10, n // 3):  # a grid: the mean over the other parameters at each value
-                means = [np.nanmean(y[x == v]) if np.isfinite(y[x == v]).any() else np.nan for v in levels]
-                ax.plot(levels, means, "-", color=MODEL, lw=1.2)
+            if grid:
+                medians = [np.nanmedian(y[x == v]) if np.isfinite(y[x == v]).any() else np.nan for v in levels]
+                ax.plot(levels, medians, "-", color=MODEL, lw=1.2, label="median")
             finite_y = y[np.isfinite(y)]
             if finite_y.size and finite_y.min() > 0 and finite_y.max() > 30 * finite_y.min():
                 ax.set_yscale("log")
             if logx:
                 ax.set_xscale("log")
+                ax.xaxis.set_minor_formatter(NullFormatter())
             if not numeric:
                 ax.set_xticks(range(len(categories)), categories)
+            elif logx or grid:  # ticks at the grid's values, or a few spread over a log axis
+                ticks = levels if grid else np.geomspace(levels[0], levels[-1], 4)
+                ax.set_xticks(ticks, [f"{v:.3g}" for v in ticks])
             if j == 0:
                 ax.set_ylabel(summary.labels.get(m, m), fontsize=8)
             if i == len(rows) - 1:

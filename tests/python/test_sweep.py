@@ -492,3 +492,25 @@ def test_two_sweeps_never_share_an_out_folder(train_exe, base, tmp_path, capsys)
         assert "another sweep is running in" in capsys.readouterr().err
     finally:
         os.close(fd)
+
+
+def test_the_sweep_figure_has_a_column_per_varied_parameter_and_a_row_per_measure(tmp_path):
+    from pendulum_core import plots
+
+    rng = np.random.default_rng(0)
+    n = 40
+    summary = sw.SweepSummary(
+        ids=np.array([f"p{i}" for i in range(n)], dtype=object),
+        params={"agent.actor_lr": np.exp(rng.uniform(np.log(3e-5), np.log(3e-4), n)),  # random: a log axis
+                "agent.algorithm": np.array(["ddpg", "td3"] * (n // 2), dtype=object),  # categories
+                "train.seed": np.zeros(n, dtype=np.int64)},  # one value: no column
+        status=np.array(["ok"] * n, dtype=object), wall_s=np.full(n, 30.0),
+        measures={"survival": np.r_[np.ones(n - 1), np.nan], "ap_rms_mm": rng.uniform(1, 6, n)},
+        labels={"ap_rms_mm": "AP RMS (mm)"}, healthy={"ap_rms_mm": (2.68, 5.75)})
+    fig = plots.sweep_measures(summary)
+    axes = np.array(fig.axes).reshape(2, 2)
+    assert [ax.get_xscale() for ax in axes[1]] == ["log", "linear"]
+    assert [t.get_text() for t in axes[1, 1].get_xticklabels()] == ["ddpg", "td3"]
+    assert axes[1, 0].get_ylabel() == "AP RMS (mm)" and axes[1, 1].get_xlabel() == "agent.algorithm"
+    fig.savefig(tmp_path / "f.png")
+    assert (tmp_path / "f.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
