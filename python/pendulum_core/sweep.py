@@ -16,7 +16,8 @@ The sweep file (paths relative to the current directory, like build/train's run_
                                                      "agent.algorithm": {"choices": ["ddpg", "td3"]}}},
      "set": {"train.total_steps": 20000},      fixed overrides for every point (optional)
      "seeds": [0, 1, 2],                       each point once per train.seed (optional)
-     "eval": {"seeds": 5, "seconds": 60, "age_group": "Young", "vision": "Open", "surface": "Firm"}}
+     "eval": {"seeds": 5, "seconds": 60, "age_group": "Young", "vision": "Open", "surface": "Firm"},
+     "keep_checkpoints": false}                a done point's checkpoint.pt (35 MB with a full buffer) is deleted
 
 Layout of OUT: points/<id>/ (a run directory of build/train, plus result.json once trained and
 evaluated), summary.csv, summary.png, points.json (every point with its overrides) and .locks/."""
@@ -45,7 +46,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-SWEEP_KEYS = ("description", "base", "out", "grid", "list", "random", "set", "seeds", "eval")
+SWEEP_KEYS = ("description", "base", "out", "grid", "list", "random", "set", "seeds", "eval", "keep_checkpoints")
 EVAL_DEFAULTS = {"seeds": 5, "seconds": 60.0, "age_group": "Young", "vision": "Open", "surface": "Firm"}
 SECTIONS = ("env", "agent", "train", "output")
 EVAL_SEED0 = 2000  # closed-loop evaluation seeds 2000, 2001, ...: the sway report's
@@ -84,6 +85,7 @@ class Sweep:
     points: list[Point]
     swept: list[str]  # the dotted keys the points set, in first-seen order
     evaluation: dict = field(default_factory=lambda: dict(EVAL_DEFAULTS))
+    keep_checkpoints: bool = False  # else a done point's checkpoint.pt goes (a sweep never resumes one)
 
     def train_args(self, point: Point) -> list[str]:
         """build/train's arguments for a point: the base config and its --set overrides."""
@@ -177,7 +179,8 @@ def _expand_random(spec, where: str) -> list[dict]:
         _check_dotted(f"{where}: random.params", key)
         at = f"{where}: 'random.params.{key}'"
         if not isinstance(dist, dict):
-            raise SweepError(f"{at} must be an object: {{\"low\", \"high\"[, \"log\", \"integer\"]}} or {{\"choices\"}}")
+            raise SweepError(f"{at} must be an object: {{\"low\", \"high\"[, \"log\", \"integer\"]}} "
+                             "or {\"choices\"}")
         if "choices" in dist:
             for k in dist:
                 if k != "choices":
@@ -314,7 +317,10 @@ def parse_sweep(spec, path) -> Sweep:
             raise SweepError(f"{where}: points {seen[pid]} and {i} are the same ({json.dumps(overrides)})")
         seen[pid] = i
         result.append(Point(i, pid, overrides))
-    return Sweep(path, base, pathlib.Path(out).resolve(), dict(fixed), result, swept, evaluation)
+    keep = spec.get("keep_checkpoints", False)
+    if not isinstance(keep, bool):
+        raise SweepError(f"{where}: 'keep_checkpoints' must be true or false, got {json.dumps(keep)}")
+    return Sweep(path, base, pathlib.Path(out).resolve(), dict(fixed), result, swept, evaluation, keep)
 
 
 def load_sweep(path) -> Sweep:
@@ -400,12 +406,14 @@ def _clear_leftover(run_path: pathlib.Path) -> None:
         run_path.rmdir()
 
 
-def run_point(train: str, args: list[str], run_dir: str, lock: str, evaluation: dict) -> dict:
+def run_point(train: str, args: list[str], run_dir: str, lock: str, evaluation: dict, *,
+              keep_checkpoint: bool = True) -> dict:
     """Train one point into RUN_DIR and evaluate it (the body of the Ray task). A directory left by
     an earlier, unfinished attempt is replaced (--overwrite). An exclusive lock on LOCK, inherited by
     the trainer, keeps two attempts at one point from ever writing its directory at once (say the
     worker of the first died and its trainer lives on). Raises TrainerKilled when the trainer dies
-    of a signal, TrainerFailed when it exits with an error; a run that diverged (exit 3) is a result."""
+    of a signal, TrainerFailed when it exits with an error; a run that diverged (exit 3) is a result.
+    Without keep_checkpoint, a finished run's checkpoint.pt is deleted once it is evaluated."""
     t0 = time.perf_counter()
     run_path = pathlib.Path(run_dir)
     run_path.parent.mkdir(parents=True, exist_ok=True)
@@ -432,6 +440,8 @@ def run_point(train: str, args: list[str], run_dir: str, lock: str, evaluation: 
     summary_file = run_path / "summary.json"
     summary = json.loads(summary_file.read_text()) if summary_file.is_file() else {}
     measures = evaluate_run(run_path, **evaluation) if status == "ok" else {}
+    if status == "ok" and not keep_checkpoint:
+        (run_path / "checkpoint.pt").unlink(missing_ok=True)
     return {"status": status, "measures": measures, "train_wall_s": summary.get("wall_s"),
             "wall_s": time.perf_counter() - t0, "host": socket.gethostname(),
             "message": last if status != "ok" else ""}
@@ -680,7 +690,7 @@ def main(argv: list[str] | None = None) -> int:
     pending = {}
     for p, config in todo:
         ref = task.remote(str(train), sweep.train_args(p), str(sweep.point_dir(p)), str(locks / p.id),
-                          sweep.evaluation)
+                          sweep.evaluation, keep_checkpoint=sweep.keep_checkpoints)
         pending[ref] = (p, config)
     start, finished, failed = time.perf_counter(), 0, []
     try:

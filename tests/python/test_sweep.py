@@ -149,7 +149,8 @@ def test_grid_expands_to_the_product_and_ids_follow_the_overrides_not_the_order(
 
 
 def test_list_seeds_and_fixed_overrides(base):
-    spec = {"base": str(base), "list": [{"env.filter_factor": 0.2}, {"agent.algorithm": "td3", "env.filter_factor": 0.4}],
+    points = [{"env.filter_factor": 0.2}, {"agent.algorithm": "td3", "env.filter_factor": 0.4}]
+    spec = {"base": str(base), "list": points,
             "seeds": [3, 4], "set": {"train.total_steps": 2000}, "out": "elsewhere"}
     s = sw.parse_sweep(spec, base.parent / "b.json")
     assert [p.overrides for p in s.points] == [
@@ -216,6 +217,7 @@ def test_random_sample_is_seeded_reproducible_and_follows_its_distributions(base
     ({"grid": {"env.filter_factor": [0.1]}, "eval": {"sedes": 5}}, "unknown key 'sedes'; did you mean 'seeds'?"),
     ({"grid": {"env.filter_factor": [0.1]}, "eval": {"vision": "Shut"}}, "no built-in reference"),
     ({"grid": {"env.filter_factor": [0.1]}, "base": "nowhere.json"}, "'base' = 'nowhere.json': no such file"),
+    ({"grid": {"env.filter_factor": [0.1]}, "keep_checkpoints": "yes"}, "'keep_checkpoints' must be true or false"),
 ])
 def test_bad_sweep_files_fail_with_a_message_that_names_the_key(base, spec, needle):
     spec = {"base": str(base), **spec}
@@ -359,6 +361,7 @@ def test_a_sweep_trains_every_point_writes_the_summary_and_resumes(train_exe, ra
     assert "left" in done[0] and "left" not in done[-1]
     res = results(out)
     assert len(res) == 3 and all(v["status"] == "ok" for v in res.values())
+    assert not list(out.glob("points/*/checkpoint.pt"))  # a done point keeps no checkpoint by default
     rows = read_csv(out / "summary.csv")
     assert [float(row["env.filter_factor"]) for row in rows] == [0.3, 0.5, 0.7]
     for row in rows:
