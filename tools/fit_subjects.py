@@ -31,6 +31,12 @@ def main() -> int:
     ap.add_argument("--base", default=str(ROOT / "configs" / "delayed.json"))
     ap.add_argument("--data", default=str(ROOT.parent / "shared" / "data"))
     ap.add_argument("--out", default=str(ROOT / "runs" / "fits" / "subjects"))
+    ap.add_argument("--model-from", default=None, metavar="DIR",
+                    help="start each subject's model from DIR/subject-N-classical/best_config.json's env "
+                         "(a learned fit on the subject's classical model)")
+    ap.add_argument("--free", action="append", default=None, metavar="NAME=LOW:HIGH[:log]",
+                    help="free parameters (default: the controller's list)")
+    ap.add_argument("--popsize", type=int, default=None)
     ap.add_argument("--max-evals", type=int, default=None)
     ap.add_argument("--runs", type=int, default=4)
     ap.add_argument("--workers", type=int, default=None)
@@ -39,6 +45,11 @@ def main() -> int:
     out = pathlib.Path(args.out)
     base = json.loads(pathlib.Path(args.base).read_text())
     free = fit.CLASSICAL_FREE if args.controller == "classical" else fit.LEARNED_FREE
+    if args.free:
+        free = tuple(fit.parse_free(f) for f in args.free)
+        fit.validate_free(free, args.controller)
+    if args.controller == "learned":
+        base = fit._resolve(str(ROOT / "build" / "train"), args.base)
     max_evals = args.max_evals or (1500 if args.controller == "classical" else 48)
     ray = cluster.start(args.address, args.workers)
     cluster.log(f"[subjects] {cluster.describe(ray)}; {len(args.subjects)} subjects, {args.controller}")
@@ -47,9 +58,16 @@ def main() -> int:
     for n, subject in enumerate(args.subjects, 1):
         target = dist.subject_target(args.data, subject, vision=args.vision)
         folder = out / f"subject-{subject}-{args.controller}"
-        problem = fit.Problem(args.controller, base, free, target.profile, seeds=tuple(range(1, args.runs + 1)),
+        subject_base = json.loads(json.dumps(base))
+        if args.model_from:
+            classical = json.loads((pathlib.Path(args.model_from) / f"subject-{subject}-classical" /
+                                    "best_config.json").read_text())
+            subject_base["env"].update({k: v for k, v in classical["env"].items() if k != "preset"})
+            subject_base["env"]["observe_efference"] = base["env"]["observe_efference"]
+            subject_base["train"].update({k: v for k, v in classical["train"].items() if k.startswith("reference_")})
+        problem = fit.Problem(args.controller, subject_base, free, target.profile, seeds=tuple(range(1, args.runs + 1)),
                               work_dir=str((folder / "candidates").resolve()))
-        result = fit.minimise(problem, max_evals=max_evals, ray=ray)
+        result = fit.minimise(problem, max_evals=max_evals, popsize=args.popsize, ray=ray)
         trials = [t for t in dist.all_trials(args.data) if t.name in target.trials]
         fit.write_outputs(folder, problem, target, result,
                           {"controller": args.controller, "base": args.base, "runs": args.runs}, trials)

@@ -143,7 +143,8 @@ def test_vector_env_matches_sync_vector_env_of_single_envs():
 
 
 def test_stable_baselines3_trains_a_few_thousand_steps(tmp_path):
-    sb3 = pytest.importorskip("stable_baselines3", reason="optional extra: pip install 'pendulum_core[sb3]'")
+    sb3 = pytest.importorskip("stable_baselines3", exc_type=ImportError,
+                              reason="optional extra: pip install 'pendulum_core[sb3]' (and a torch that imports)")
     env = gymnasium.make(ENV_ID)
     model = sb3.TD3("MlpPolicy", env, learning_starts=500, policy_kwargs=dict(net_arch=[64, 64]), seed=0, verbose=0)
     model.learn(total_timesteps=2000)

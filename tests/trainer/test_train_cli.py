@@ -216,10 +216,23 @@ def test_non_finite_losses_stop_the_run_and_keep_the_checkpoint(train_exe, tmp_p
     assert (tmp_path / "run" / "checkpoint.pt").is_file()
 
 
-def test_shipped_default_config_is_the_dump(train_exe):
+def test_shipped_default_config_is_the_fitted_young_adult(train_exe):
+    """configs/default.json is the young-adult preset (fitted to people) with the efference copy
+    and the learned fit's reward weights; every other model field is the spec's default, and the
+    reference is the classical fit's PD."""
     import pathlib
-    shipped = pathlib.Path(__file__).resolve().parents[2] / "configs" / "default.json"
-    assert json.loads(shipped.read_text()) == json.loads(run(train_exe, "--dump-config").stdout)
+    root = pathlib.Path(__file__).resolve().parents[2]
+    shipped = json.loads((root / "configs" / "default.json").read_text())
+    resolved = json.loads(run(train_exe, "--config", root / "configs" / "default.json", "--dump-config").stdout)
+    spec = json.loads(run(train_exe, "--dump-config").stdout)
+    preset = json.loads((root / "configs" / "presets" / "young_adult.json").read_text())["env"]
+    own = {k: v for k, v in shipped["env"].items() if k != "preset"}
+    assert shipped["env"]["preset"] == "young_adult" and own["observe_efference"] is True
+    assert set(own) == {"observe_efference", "w_omega", "w_tau"}  # the model itself is the preset's
+    assert resolved["env"] == {**spec["env"], **preset, **own}
+    described = json.loads((root / "configs" / "presets" / "young_adult.json").read_text())["description"]
+    for gain in ("reference_kp", "reference_kd"):
+        assert f"{resolved['train'][gain]:.4g}" in described
 
 
 def test_resuming_a_finished_run_changes_nothing(train_exe, smoke_run, tmp_path):
