@@ -41,6 +41,12 @@ endif()
 if(PENDULUM_BUILD_BENCHMARKS)
   add_executable(bench_env tools/bench/bench_env.cpp)
   target_link_libraries(bench_env PRIVATE pendulum)
+  if(PENDULUM_BUILD_TRAINER)
+    # One agent update and its matrix products, timed.
+    add_executable(bench_update tools/bench/bench_update.cpp)
+    target_link_libraries(bench_update PRIVATE trainer_torch)
+    set_target_properties(bench_update PROPERTIES BUILD_RPATH "${PENDULUM_TORCH_RPATH}")
+  endif()
 endif()
 
 if(PENDULUM_BUILD_PYTHON)

@@ -246,7 +246,7 @@ void Agent::critic_input(backprop::Trace& trace, const float* obs, const float* 
 const float* Agent::actor_action_hand(const MlpNetImpl& actor, backprop::Trace& trace, const float* obs,
                                       std::int64_t n, std::int64_t stride) {
   const std::int64_t d = actor_dim_;
-  float* x = trace.input(actor.odd ? 2 * n : n, d);
+  float* x = trace.input(actor.odd ? 2 * n : n, d, actor.odd);
   for (std::int64_t i = 0; i < n; ++i) {
     for (std::int64_t k = 0; k < d; ++k) x[i * d + k] = obs[i * stride + k] * actor_scale_[k];
   }

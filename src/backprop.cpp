@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 namespace trainer::backprop {
 namespace {
@@ -26,46 +27,174 @@ Activation layer_activation(const MlpNetImpl& net, std::size_t j) {
   return net.tanh_output ? Activation::tanh : Activation::identity;
 }
 
-// y = act(z + b) in place over [rows, width], in one pass; the activation is a template
-// parameter, so each inner loop is branch-free and vectorises.
+// The elementwise loops below are vertical (no sum is reassociated) and -ffp-contract=off
+// keeps every a*b + c rounded twice, so each clone computes the same floats bit for bit: the
+// wider vectors of avx2/avx512 only run them faster.
+#if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
+#define PENDULUM_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
+#else
+#define PENDULUM_CLONES
+#endif
+
+struct Relu {
+  float operator()(float v) const { return v > 0.0f ? v : 0.0f; }
+  float grad(float g, float y) const { return y > 0.0f ? g : 0.0f; }  // g * act'(pre-activation), from the output y
+};
+struct Tanh {
+  float operator()(float v) const { return std::tanh(v); }
+  float grad(float g, float y) const { return g * (1.0f - y * y); }
+};
+struct Elu {
+  float operator()(float v) const { return v > 0.0f ? v : std::expm1(v); }
+  float grad(float g, float y) const { return y > 0.0f ? g : g * (y + 1.0f); }
+};
+struct LeakyRelu {
+  float operator()(float v) const { return v > 0.0f ? v : 0.01f * v; }
+  float grad(float g, float y) const { return y > 0.0f ? g : 0.01f * g; }
+};
+struct Identity {
+  float operator()(float v) const { return v; }
+  float grad(float g, float) const { return g; }
+};
+
+// Calls f(Act{}) with the activation's functor: each loop is instantiated per activation,
+// branch-free inside.
+template <class F>
+void with_activation(Activation a, F&& f) {
+  switch (a) {
+    case Activation::relu: return f(Relu{});
+    case Activation::tanh: return f(Tanh{});
+    case Activation::elu: return f(Elu{});
+    case Activation::leaky_relu: return f(LeakyRelu{});
+    default: return f(Identity{});
+  }
+}
+
+// y = act(z + b) in place over [rows, width], in one pass.
 template <class Act>
-void bias_activation(float* z, const float* b, std::int64_t rows, std::int64_t width, Act act) {
+inline void bias_activation(float* z, const float* b, std::int64_t rows, std::int64_t width, Act act) {
   for (std::int64_t i = 0; i < rows; ++i) {
     float* row = z + i * width;
     for (std::int64_t k = 0; k < width; ++k) row[k] = act(row[k] + b[k]);
   }
 }
 
-void bias_activation(Activation a, float* z, const float* b, std::int64_t rows, std::int64_t width) {
-  switch (a) {
-    case Activation::relu: return bias_activation(z, b, rows, width, [](float v) { return v > 0.0f ? v : 0.0f; });
-    case Activation::tanh: return bias_activation(z, b, rows, width, [](float v) { return std::tanh(v); });
-    case Activation::elu:
-      return bias_activation(z, b, rows, width, [](float v) { return v > 0.0f ? v : std::expm1(v); });
-    case Activation::leaky_relu:
-      return bias_activation(z, b, rows, width, [](float v) { return v > 0.0f ? v : 0.01f * v; });
-    default: return bias_activation(z, b, rows, width, [](float v) { return v; });
+// g <- g * act'(y) over [rows, width]; with db, also db = the column sums of the new g, each
+// summed over the rows in order (as a separate loop after the activation would).
+template <class Act>
+inline void activation_backward(float* g, const float* y, std::int64_t rows, std::int64_t width, float* db, Act act) {
+  if (!db) {
+    for (std::int64_t i = 0; i < rows * width; ++i) g[i] = act.grad(g[i], y[i]);
+    return;
+  }
+  std::fill(db, db + width, 0.0f);
+  for (std::int64_t i = 0; i < rows; ++i) {
+    float* gi = g + i * width;
+    const float* yi = y + i * width;
+    for (std::int64_t k = 0; k < width; ++k) {
+      gi[k] = act.grad(gi[k], yi[k]);
+      db[k] += gi[k];
+    }
   }
 }
 
-// g *= act'(pre-activation), from the output y: each activation is monotone, so y alone
-// determines its derivative.
-void activation_backward(Activation a, float* g, const float* y, std::int64_t count) {
-  switch (a) {
-    case Activation::relu:
-      for (std::int64_t i = 0; i < count; ++i) g[i] = y[i] > 0.0f ? g[i] : 0.0f;
-      break;
-    case Activation::tanh:
-      for (std::int64_t i = 0; i < count; ++i) g[i] *= 1.0f - y[i] * y[i];
-      break;
-    case Activation::elu:
-      for (std::int64_t i = 0; i < count; ++i) g[i] = y[i] > 0.0f ? g[i] : g[i] * (y[i] + 1.0f);
-      break;
-    case Activation::leaky_relu:
-      for (std::int64_t i = 0; i < count; ++i) g[i] = y[i] > 0.0f ? g[i] : 0.01f * g[i];
-      break;
-    default: break;
+// The backward step through a layer of one output unit, whose dL/dx = g w is an outer
+// product (one rounded multiply per entry, as sgemm with k = 1 computes it), fused with the
+// activation step of the layer before: dx[i, k] = act'(y[i, k]) (g[i] w[k]); with db, db = the
+// column sums of dx, in row order.
+template <class Act>
+inline void outer_activation_backward(const float* g, const float* w, const float* y, std::int64_t rows,
+                                      std::int64_t width, float* dx, float* db, Act act) {
+  if (db) std::fill(db, db + width, 0.0f);
+  for (std::int64_t i = 0; i < rows; ++i) {
+    const float gi = g[i];
+    float* dxi = dx + i * width;
+    const float* yi = y + i * width;
+    if (db) {
+      for (std::int64_t k = 0; k < width; ++k) {
+        dxi[k] = act.grad(gi * w[k], yi[k]);
+        db[k] += dxi[k];
+      }
+    } else {
+      for (std::int64_t k = 0; k < width; ++k) dxi[k] = act.grad(gi * w[k], yi[k]);
+    }
   }
+}
+
+// ReLU, the default, in vector clones.
+PENDULUM_CLONES void bias_relu(float* z, const float* b, std::int64_t rows, std::int64_t width) {
+  bias_activation(z, b, rows, width, Relu{});
+}
+PENDULUM_CLONES void relu_backward(float* g, const float* y, std::int64_t rows, std::int64_t width, float* db) {
+  activation_backward(g, y, rows, width, db, Relu{});
+}
+PENDULUM_CLONES void outer_relu_backward(const float* g, const float* w, const float* y, std::int64_t rows,
+                                         std::int64_t width, float* dx, float* db) {
+  outer_activation_backward(g, w, y, rows, width, dx, db, Relu{});
+}
+
+void bias_activation(Activation a, float* z, const float* b, std::int64_t rows, std::int64_t width) {
+  if (a == Activation::relu) return bias_relu(z, b, rows, width);
+  with_activation(a, [&](auto act) { bias_activation(z, b, rows, width, act); });
+}
+
+void activation_backward(Activation a, float* g, const float* y, std::int64_t rows, std::int64_t width, float* db) {
+  if (a == Activation::relu) return relu_backward(g, y, rows, width, db);
+  with_activation(a, [&](auto act) { activation_backward(g, y, rows, width, db, act); });
+}
+
+void outer_activation_backward(Activation a, const float* g, const float* w, const float* y, std::int64_t rows,
+                               std::int64_t width, float* dx, float* db) {
+  if (a == Activation::relu) return outer_relu_backward(g, w, y, rows, width, dx, db);
+  with_activation(a, [&](auto act) { outer_activation_backward(g, w, y, rows, width, dx, db, act); });
+}
+
+// A first layer of few inputs (k <= kNarrow) is a poor sgemm shape: it runs at a tenth of the
+// hidden layers' rate. MKL computes each entry of such a product as the chain
+// fma(x_k-1, w_k-1, ... fma(x_1, w_1, x_0 w_0)), which negates exactly with x; this loop
+// computes the same chain, fused with bias and activation, and for a mirrored input
+// [x; -x] (the odd actor) computes it once for both halves. narrow_by_hand() checks on a
+// probe that the two agree bit for bit before the loop is used, else sgemm runs.
+constexpr std::int64_t kNarrow = 8;
+
+#if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__)
+#define PENDULUM_FMA_CLONES __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+#else
+#define PENDULUM_FMA_CLONES
+#endif
+
+// y [rows, out] = act(x W^T + b), W^T given as wt [in, out]; mirrored: rows = 2h and the
+// second half of x is the negated first half.
+template <class Act>
+inline void narrow_layer(const float* x, const float* wt, const float* b, std::int64_t rows, std::int64_t in,
+                         std::int64_t out, bool mirrored, float* y, Act act) {
+  const std::int64_t h = mirrored ? rows / 2 : rows;
+  for (std::int64_t i = 0; i < h; ++i) {
+    const float* xi = x + i * in;
+    float* z = y + i * out;
+    for (std::int64_t o = 0; o < out; ++o) z[o] = xi[0] * wt[o];
+    for (std::int64_t l = 1; l < in; ++l) {
+      const float xl = xi[l];
+      const float* wl = wt + l * out;
+      for (std::int64_t o = 0; o < out; ++o) z[o] = std::fma(xl, wl[o], z[o]);
+    }
+    if (mirrored) {
+      float* zm = y + (h + i) * out;
+      for (std::int64_t o = 0; o < out; ++o) zm[o] = act(b[o] - z[o]);  // -z + b, the same rounding
+    }
+    for (std::int64_t o = 0; o < out; ++o) z[o] = act(z[o] + b[o]);
+  }
+}
+
+PENDULUM_FMA_CLONES void narrow_relu(const float* x, const float* wt, const float* b, std::int64_t rows,
+                                     std::int64_t in, std::int64_t out, bool mirrored, float* y) {
+  narrow_layer(x, wt, b, rows, in, out, mirrored, y, Relu{});
+}
+
+void narrow_layer(Activation a, const float* x, const float* wt, const float* b, std::int64_t rows, std::int64_t in,
+                  std::int64_t out, bool mirrored, float* y) {
+  if (a == Activation::relu) return narrow_relu(x, wt, b, rows, in, out, mirrored, y);
+  with_activation(a, [&](auto act) { narrow_layer(x, wt, b, rows, in, out, mirrored, y, act); });
 }
 
 }  // namespace
@@ -95,8 +224,47 @@ void matmul(bool ta, bool tb, std::int64_t m, std::int64_t n, std::int64_t k, co
   at::mm_out(out, view(a, ta ? k : m, ta ? m : k, lda, ta), view(b, tb ? n : k, tb ? k : n, ldb, tb));
 }
 
-float* Trace::input(std::int64_t rows, std::int64_t width) {
+namespace {
+
+// Whether narrow_layer reproduces sgemm and its bias step bit for bit (see kNarrow), on a
+// probe of every narrow width, plain and mirrored. Checked once, with sgemm called directly.
+bool narrow_matches_blas() {
+  std::uint32_t state = 12345u;
+  auto next = [&] {  // uniform in [-2, 2), varied exponents
+    state = state * 1664525u + 1013904223u;
+    const float u = static_cast<float>(state >> 8) / 16777216.0f;
+    return (4.0f * u - 2.0f) * (1.0f + static_cast<float>(state & 7u));
+  };
+  const std::int64_t h = 53, rows = 2 * h, out = 64;
+  for (std::int64_t in = 1; in <= kNarrow; ++in) {
+    std::vector<float> x(rows * in), w(out * in), wt(in * out), b(out), z(rows * out), y(rows * out);
+    for (std::int64_t i = 0; i < h * in; ++i) x[i] = next(), x[h * in + i] = -x[i];
+    for (auto& v : w) v = next();
+    for (auto& v : b) v = 0.1f * next();
+    for (std::int64_t o = 0; o < out; ++o) {
+      for (std::int64_t l = 0; l < in; ++l) wt[l * out + o] = w[o * in + l];
+    }
+    matmul(false, true, rows, out, in, x.data(), in, w.data(), in, z.data(), out);
+    bias_activation(Activation::identity, z.data(), b.data(), rows, out);
+    for (bool mirrored : {false, true}) {
+      narrow_layer(Activation::identity, x.data(), wt.data(), b.data(), rows, in, out, mirrored, y.data());
+      if (std::memcmp(y.data(), z.data(), y.size() * sizeof(float)) != 0) return false;
+    }
+  }
+  return true;
+}
+
+bool narrow_by_hand() {
+  if (!uses_blas_directly()) return false;
+  static const bool matches = narrow_matches_blas();
+  return matches;
+}
+
+}  // namespace
+
+float* Trace::input(std::int64_t rows, std::int64_t width, bool mirrored) {
   rows_ = rows;
+  mirrored_ = mirrored && rows % 2 == 0;
   if (x_.empty()) x_.resize(1);
   x_[0].resize(static_cast<std::size_t>(rows * width));
   return x_[0].data();
@@ -109,8 +277,19 @@ const float* Trace::forward(const MlpNetImpl& net) {
     const auto& W = net.linears[j]->weight;  // [out, in], contiguous
     const std::int64_t out = W.size(0), in = W.size(1);
     x_[j + 1].resize(static_cast<std::size_t>(rows_ * out));
+    const float* bias = net.linears[j]->bias.data_ptr<float>();
+    if (j == 0 && in <= kNarrow && narrow_by_hand()) {
+      const float* w = W.data_ptr<float>();
+      wt_.resize(static_cast<std::size_t>(in * out));
+      for (std::int64_t o = 0; o < out; ++o) {
+        for (std::int64_t l = 0; l < in; ++l) wt_[l * out + o] = w[o * in + l];
+      }
+      narrow_layer(layer_activation(net, j), x_[0].data(), wt_.data(), bias, rows_, in, out, mirrored_,
+                   x_[1].data());
+      continue;
+    }
     matmul(false, true, rows_, out, in, x_[j].data(), in, W.data_ptr<float>(), in, x_[j + 1].data(), out);
-    bias_activation(layer_activation(net, j), x_[j + 1].data(), net.linears[j]->bias.data_ptr<float>(), rows_, out);
+    bias_activation(layer_activation(net, j), x_[j + 1].data(), bias, rows_, out);
   }
   return x_.back().data();
 }
@@ -121,21 +300,27 @@ void Trace::backward(const MlpNetImpl& net, float* g, torch::Tensor* param_grads
   grad_a_.resize(static_cast<std::size_t>(rows_ * width));
   grad_b_.resize(grad_a_.size());
   float* next = grad_a_.data();
+  bool activated = false;  // whether g already holds dL/d(pre-activation) of layer j (and db its bias gradient)
   for (std::size_t j = net.linears.size(); j-- > 0;) {
     const auto& W = net.linears[j]->weight;
     const std::int64_t out = W.size(0), in = W.size(1);
-    activation_backward(layer_activation(net, j), g, x_[j + 1].data(), rows_ * out);
+    float* db = param_grads ? param_grads[2 * j + 1].data_ptr<float>() : nullptr;
+    if (!activated) activation_backward(layer_activation(net, j), g, x_[j + 1].data(), rows_, out, db);
+    activated = false;
     if (param_grads) {
       matmul(true, false, out, in, rows_, g, out, x_[j].data(), in, param_grads[2 * j].data_ptr<float>(), in);
-      float* db = param_grads[2 * j + 1].data_ptr<float>();
-      std::fill(db, db + out, 0.0f);
-      for (std::int64_t i = 0; i < rows_; ++i) {
-        for (std::int64_t o = 0; o < out; ++o) db[o] += g[i * out + o];
-      }
     }
     if (j == 0 && !input_grad) break;
     float* dx = j == 0 ? input_grad : next;
-    matmul(false, false, rows_, in, out, g, out, W.data_ptr<float>(), in, dx, in);
+    if (out == 1 && j > 0) {
+      // dL/dx = g w, and layer j - 1's activation step with it, in one pass.
+      float* db_prev = param_grads ? param_grads[2 * j - 1].data_ptr<float>() : nullptr;
+      outer_activation_backward(layer_activation(net, j - 1), g, W.data_ptr<float>(), x_[j].data(), rows_, in, dx,
+                                db_prev);
+      activated = true;
+    } else {
+      matmul(false, false, rows_, in, out, g, out, W.data_ptr<float>(), in, dx, in);
+    }
     g = dx;
     next = (next == grad_a_.data()) ? grad_b_.data() : grad_a_.data();
   }

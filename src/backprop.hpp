@@ -38,7 +38,9 @@ void disable_direct_blas(bool disable);
 class Trace {
  public:
   // The input buffer [rows, width]: fill it with the scaled network input, then forward().
-  float* input(std::int64_t rows, std::int64_t width);
+  // mirrored: the caller fills rows [x; -x] (an odd network's two halves), which lets the
+  // first layer compute one product for both.
+  float* input(std::int64_t rows, std::int64_t width, bool mirrored = false);
   // Runs the net on the input; returns its output [rows, out].
   const float* forward(const MlpNetImpl& net);
   const float* output() const { return x_.back().data(); }
@@ -51,8 +53,9 @@ class Trace {
 
  private:
   std::int64_t rows_ = 0;
+  bool mirrored_ = false;
   std::vector<std::vector<float>> x_;  // x_[j]: input of layer j; x_.back(): the output
-  std::vector<float> grad_a_, grad_b_;
+  std::vector<float> grad_a_, grad_b_, wt_;
 };
 
 }  // namespace trainer::backprop
