@@ -92,7 +92,7 @@ std::string override_error(const std::vector<std::string>& sets) {
 }
 }  // namespace
 
-TEST_CASE("--set overrides come after the file and are validated like it", "[config]") {
+TEST_CASE("set overrides (train --set) come after the file and are validated like it", "[config]") {
   const Config c = parse_config(R"({"env": {"filter_factor": 0.35}, "agent": {"algorithm": "ddpg"}})", "cfg.json",
                                 {"env.filter_factor=0.1", "agent.algorithm=td3", "agent.actor_hidden=[32, 16]",
                                  "train.total_steps=1e4", "env.observe_torque=true", "output.run_dir=\"runs/x\""});
