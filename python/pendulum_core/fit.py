@@ -379,7 +379,7 @@ def _resolve(train_exe: str, config_path: str) -> dict:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m pendulum_core.fit", description=__doc__.split("\n\n")[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--target", required=True, help="subject:N[:Open|Closed] or group:Young|Old[:Open|Closed]")
+    ap.add_argument("--target", help="subject:N[:Open|Closed] or group:Young|Old[:Open|Closed] (required)")
     ap.add_argument("--controller", choices=("classical", "learned"), default="classical")
     ap.add_argument("--base", default=None,
                     help="trainer config to start from (default configs/delayed.json)")
@@ -406,6 +406,8 @@ def main(argv: list[str] | None = None) -> int:
         for p in defaults:
             print(f"{p.name}={p.low:g}:{p.high:g}{':log' if p.log else ''}")
         return 0
+    if not args.target:
+        ap.error("the following arguments are required: --target")
     try:
         free = tuple(parse_free(s) for s in args.free) if args.free else defaults
         unknown_fix = [n for n in args.fix if n not in {p.name for p in free}]
