@@ -137,6 +137,8 @@ class Problem:
     seconds: float = 60.0  # analysed per run, after MODEL_T_SKIP_S
     train_exe: str = str(ROOT / "build" / "train")
     work_dir: str = ""  # learned: where candidates train
+    train_seeds: tuple[int, ...] = ()  # learned: train each candidate with these train.seed values and
+    # score the mean distance (a recipe that works for one seed only scores badly); () = the base's seed
 
     def values(self, unit_x) -> dict[str, float]:
         return {p.name: p.from_unit(u) for p, u in zip(self.free, unit_x)}
@@ -162,10 +164,20 @@ class Problem:
             policy = ClassicalController.relative(params, *(train.get(f"reference_{g}", d)
                                                             for g, d in zip(GAINS, (1.3, 0.3, 0.0))))
         else:
-            policy = self._train(cfg, tag)
-            if policy is None:
-                return Evaluation(FALL_PENALTY + 1.0, {}, len(self.seeds), {})
+            evals = []
+            for run_tag, seed in zip(self.run_tags(tag), self.train_seeds or (None,)):
+                if seed is not None:
+                    cfg.setdefault("train", {})["seed"] = seed
+                policy = self._train(cfg, run_tag)
+                evals.append(Evaluation(FALL_PENALTY + 1.0, {}, len(self.seeds), {}) if policy is None else
+                             score(params, policy, self.target, seeds=self.seeds, seconds=self.seconds,
+                                   weights=self.weights))
+            return evals[0] if len(evals) == 1 else _mean_evaluation(evals)
         return score(params, policy, self.target, seeds=self.seeds, seconds=self.seconds, weights=self.weights)
+
+    def run_tags(self, tag: str) -> list[str]:
+        """The run directories (under work_dir) of a learned candidate: one per training seed."""
+        return [f"{tag}-s{s}" for s in self.train_seeds] if self.train_seeds else [tag]
 
     def _train(self, cfg: dict, tag: str):
         from ._core import load_mlp
@@ -186,6 +198,15 @@ class Problem:
                                f"{result.stderr.strip().splitlines()[-1:]}")
         (run_dir / "checkpoint.pt").unlink(missing_ok=True)  # the replay buffer: tens of MB per candidate
         return load_mlp(str(run_dir / "actor_last.txt"))
+
+
+def _mean_evaluation(evals: list[Evaluation]) -> Evaluation:
+    """Several trainings of one candidate: the mean distance and terms; values of those that stood."""
+    standing = [e for e in evals if not e.fell]
+    mean = lambda key, rows: float(np.mean([getattr(e, key)[k] for e in rows]))  # noqa: E731
+    terms = {k: mean("terms", standing) for k in standing[0].terms} if len(standing) == len(evals) else {}
+    values = {k: mean("values", standing) for k in standing[0].values} if standing else {}
+    return Evaluation(float(np.mean([e.distance for e in evals])), terms, sum(e.fell for e in evals), values)
 
 
 def score(params, policy, target: dist.SwayProfile, *, seeds, seconds: float = 60.0,
@@ -400,6 +421,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--address", default=None, help="Ray cluster address (default: a local Ray)")
     ap.add_argument("--no-ray", action="store_true", help="evaluate in this process")
     ap.add_argument("--train", default=str(ROOT / "build" / "train"), help="build/train (learned controller)")
+    ap.add_argument("--train-seeds", default="", metavar="S,S,...",
+                    help="learned: train every candidate with each of these train.seed values, score the mean")
     args = ap.parse_args(argv)
     defaults = CLASSICAL_FREE if args.controller == "classical" else LEARNED_FREE
     if args.list_free:
@@ -422,6 +445,12 @@ def main(argv: list[str] | None = None) -> int:
         target = dist.parse_target(args.target, args.data)
         if args.runs < 1:
             raise ValueError(f"--runs must be >= 1, got {args.runs}")
+        try:
+            train_seeds = tuple(int(x) for x in args.train_seeds.split(",") if x.strip())
+        except ValueError:
+            raise ValueError(f"--train-seeds {args.train_seeds!r}: expected integers separated by commas") from None
+        if train_seeds and args.controller != "learned":
+            raise ValueError("--train-seeds: only a learned controller is trained")
     except (ValueError, FileNotFoundError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
@@ -430,7 +459,7 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     problem = Problem(args.controller, base, free, target.profile, seeds=tuple(range(1, args.runs + 1)),
                       seconds=args.seconds, train_exe=str(pathlib.Path(args.train).resolve()),
-                      work_dir=str((out / "candidates").resolve()))
+                      work_dir=str((out / "candidates").resolve()), train_seeds=train_seeds)
     max_evals = args.max_evals or (1500 if args.controller == "classical" else 48)
     log = lambda msg: print(f"[fit] {msg}", file=sys.stderr, flush=True)  # noqa: E731
     log(f"target: {target.name} ({len(target.trials)} trials); {args.controller} controller; "

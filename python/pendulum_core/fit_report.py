@@ -24,7 +24,9 @@ def _policy(problem, result):
         return params, ClassicalController.relative(params, train.get("reference_kp", 1.3),
                                                     train.get("reference_kd", 0.3), train.get("reference_ki", 0.0))
     from ._core import load_mlp
-    return params, load_mlp(str(pathlib.Path(problem.work_dir) / result.best_tag / "actor_last.txt"))
+    # the best candidate's first training (one per training seed)
+    return params, load_mlp(str(pathlib.Path(problem.work_dir) / problem.run_tags(result.best_tag)[0] /
+                                "actor_last.txt"))
 
 
 def write_report(out: pathlib.Path, problem, target: dist.Target, result, *, trials=()) -> None:

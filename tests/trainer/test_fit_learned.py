@@ -38,3 +38,22 @@ def test_each_candidate_trains_its_own_controller(train_exe, tmp_path):
     actor = pc.load_mlp(str(tmp_path / "candidates" / row["candidate"] / "actor_last.txt"))
     again = fit.score(pc.params_from_dict(best["env"]), actor, person.profile, seeds=(1,), seconds=20.0)
     assert again.distance == pytest.approx(row["distance"], rel=1e-12)
+
+
+def test_training_seeds_score_the_mean_of_their_distances(train_exe, tmp_path):
+    p = pc.make_params(preset="delayed")
+    person = fit.simulated_target(p, pc.ClassicalController.relative(p, 1.3, 0.6), seeds=(7,), seconds=20.0)
+    problem = fit.Problem("learned", TINY, (fit.FreeParameter("w_omega", 0.01, 1.0, True),), person.profile,
+                          seeds=(1,), seconds=20.0, train_exe=str(train_exe), work_dir=str(tmp_path / "c"),
+                          train_seeds=(3, 4))
+    e = problem.evaluate([0.5], "x")
+    distances = []
+    for seed in (3, 4):
+        run = tmp_path / "c" / f"x-s{seed}"
+        assert json.loads((run / "config.json").read_text())["train"]["seed"] == seed
+        actor = pc.load_mlp(str(run / "actor_last.txt"))
+        params = pc.params_from_dict(problem.config(problem.values([0.5]))["env"])
+        distances.append(fit.score(params, actor, person.profile, seeds=(1,), seconds=20.0).distance)
+    assert e.distance == pytest.approx(sum(distances) / 2, rel=1e-12)
+    actors = [(tmp_path / "c" / f"x-s{seed}" / "actor_last.txt").read_text() for seed in (3, 4)]
+    assert actors[0] != actors[1]  # two seeds, two controllers
