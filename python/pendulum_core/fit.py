@@ -203,9 +203,9 @@ class Problem:
 def _mean_evaluation(evals: list[Evaluation]) -> Evaluation:
     """Several trainings of one candidate: the mean distance and terms; values of those that stood."""
     standing = [e for e in evals if not e.fell]
-    mean = lambda key, rows: float(np.mean([getattr(e, key)[k] for e in rows]))  # noqa: E731
-    terms = {k: mean("terms", standing) for k in standing[0].terms} if len(standing) == len(evals) else {}
-    values = {k: mean("values", standing) for k in standing[0].values} if standing else {}
+    terms = ({k: float(np.mean([e.terms[k] for e in standing])) for k in standing[0].terms}
+             if len(standing) == len(evals) else {})
+    values = {k: float(np.mean([e.values[k] for e in standing])) for k in standing[0].values} if standing else {}
     return Evaluation(float(np.mean([e.distance for e in evals])), terms, sum(e.fell for e in evals), values)
 
 

@@ -105,3 +105,14 @@ def test_bad_input_fails_with_one_line_and_writes_nothing(shared_data, tmp_path,
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and needle in err[0], err
     assert not (tmp_path / "out").exists()
+
+
+def test_several_trainings_of_a_candidate_average_their_scores():
+    a = fit.Evaluation(1.0, {"psd": 0.4, "ap_rms_mm": 0.6}, 0, {"ap_rms_mm": 3.0})
+    b = fit.Evaluation(3.0, {"psd": 2.0, "ap_rms_mm": 1.0}, 0, {"ap_rms_mm": 5.0})
+    m = fit._mean_evaluation([a, b])
+    assert (m.distance, m.terms, m.fell, m.values) == (2.0, {"psd": 1.2, "ap_rms_mm": 0.8}, 0, {"ap_rms_mm": 4.0})
+    fallen = fit.Evaluation(fit.FALL_PENALTY + 0.5, {}, 2, {})
+    m = fit._mean_evaluation([a, fallen])
+    assert m.distance == pytest.approx((1.0 + fit.FALL_PENALTY + 0.5) / 2) and m.fell == 2
+    assert m.terms == {} and m.values == {"ap_rms_mm": 3.0}  # the values of the training that stood
