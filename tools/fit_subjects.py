@@ -49,7 +49,7 @@ def main() -> int:
         free = tuple(fit.parse_free(f) for f in args.free)
         fit.validate_free(free, args.controller)
     if args.controller == "learned":
-        base = fit._resolve(str(ROOT / "build" / "train"), args.base)
+        base = fit.resolve_config(str(ROOT / "build" / "train"), args.base)
     max_evals = args.max_evals or (1500 if args.controller == "classical" else 48)
     ray = cluster.start(args.address, args.workers)
     cluster.log(f"[subjects] {cluster.describe(ray)}; {len(args.subjects)} subjects, {args.controller}")

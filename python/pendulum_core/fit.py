@@ -42,7 +42,8 @@ import numpy as np
 
 from . import distance as dist
 from .params import param_names, params_from_dict
-from .simulation import ClassicalController, simulate
+from .runs import reference_controller
+from .simulation import PD_REFERENCE_GAINS, simulate
 from .sway import MODEL_T_SKIP_S
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -160,9 +161,7 @@ class Problem:
         cfg = self.config(self.values(unit_x))
         params = params_from_dict(cfg.get("env", {}))
         if self.controller == "classical":
-            train = cfg.get("train", {})
-            policy = ClassicalController.relative(params, *(train.get(f"reference_{g}", d)
-                                                            for g, d in zip(GAINS, (1.3, 0.3, 0.0))))
+            policy = reference_controller(cfg, params)
         else:
             evals = []
             for run_tag, seed in zip(self.run_tags(tag), self.train_seeds or (None,)):
@@ -289,7 +288,8 @@ def _base_values(problem: Problem) -> dict[str, float]:
     out = {}
     for p in problem.free:
         if p.name in GAINS:
-            out[p.name] = cfg.get("train", {}).get(f"reference_{p.name}", {"kp": 1.3, "kd": 0.3, "ki": 0.0}[p.name])
+            out[p.name] = cfg.get("train", {}).get(f"reference_{p.name}",
+                                                   dict(zip(GAINS, (*PD_REFERENCE_GAINS, 0.0)))[p.name])
         elif "." in p.name:
             section, key = p.name.split(".", 1)
             out[p.name] = cfg.get(section, {}).get(key, math.sqrt(p.low * p.high) if p.log else (p.low + p.high) / 2)
@@ -387,7 +387,7 @@ def _load_base(path: str) -> dict:
     return cfg
 
 
-def _resolve(train_exe: str, config_path: str) -> dict:
+def resolve_config(train_exe: str, config_path: str) -> dict:
     """The trainer's resolved config (presets applied, defaults filled in)."""
     if not os.access(train_exe, os.X_OK):
         raise ValueError(f"--train {train_exe}: not an executable (build it with tools/setup.sh)")
@@ -441,7 +441,7 @@ def main(argv: list[str] | None = None) -> int:
         base_path = args.base or str(ROOT / "configs" / "delayed.json")
         base = _load_base(base_path)
         if args.controller == "learned":
-            base = _resolve(args.train, base_path)  # every trainer default, so that x0 is the base's
+            base = resolve_config(args.train, base_path)  # every trainer default, so that x0 is the base's
         target = dist.parse_target(args.target, args.data)
         if args.runs < 1:
             raise ValueError(f"--runs must be >= 1, got {args.runs}")

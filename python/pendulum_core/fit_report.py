@@ -11,7 +11,8 @@ from . import distance as dist
 from . import plots
 from .reference import MEASURES as MEASURE_LABELS
 from .report import fmt, markdown_to_html, md_text
-from .simulation import ClassicalController, simulate
+from .runs import reference_controller
+from .simulation import simulate
 from .sway import MODEL_T_SKIP_S
 
 
@@ -20,9 +21,7 @@ def _policy(problem, result):
 
     params = params_from_dict(result.config.get("env", {}))
     if problem.controller == "classical":
-        train = result.config.get("train", {})
-        return params, ClassicalController.relative(params, train.get("reference_kp", 1.3),
-                                                    train.get("reference_kd", 0.3), train.get("reference_ki", 0.0))
+        return params, reference_controller(result.config, params)
     from ._core import load_mlp
     # the best candidate's first training (one per training seed)
     return params, load_mlp(str(pathlib.Path(problem.work_dir) / problem.run_tags(result.best_tag)[0] /
