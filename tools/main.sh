@@ -13,5 +13,5 @@ if [ ${#args[@]} -eq 0 ]; then args=(--config "$config"); fi
 ./build/train "${args[@]}" --run-dir "$run_dir" --overwrite
 data=()
 [ -d ../shared/data ] && data=(--data ../shared/data)
-.venv/bin/python -m pendulum_core.report "$run_dir" "${data[@]}"
+.venv/bin/python -m pendulum_core report "$run_dir" "${data[@]}"
 echo "[main] trained and reported in $(( $(date +%s) - start )) s: open $run_dir/report/report.html"

@@ -16,7 +16,6 @@ import hashlib
 import json
 import pathlib
 import shutil
-import subprocess
 import sys
 import tempfile
 
@@ -56,21 +55,18 @@ def column_hashes(tr) -> dict[str, str]:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--train", default=str(ROOT / "build" / "train"))
+    ap.add_argument("--train", help="build/train (default: the repository's)")
     ap.add_argument("--out", default=str(ROOT / "tests" / "fixtures" / "golden"))
     args = ap.parse_args(argv)
     import pendulum_core as pc
+    from pendulum_core.experiments import trainer
 
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as tmp:
         run_dir = pathlib.Path(tmp) / "thesis"
-        cfg = json.loads(THESIS.read_text())
-        cfg.setdefault("output", {})["progress"] = False
-        (pathlib.Path(tmp) / "cfg.json").write_text(json.dumps(cfg))
         print(f"[golden] training {THESIS.name} seed 0", file=sys.stderr, flush=True)
-        subprocess.run([args.train, "--config", str(pathlib.Path(tmp) / "cfg.json"), "--run-dir", str(run_dir)],
-                       check=True)
+        trainer.train(THESIS, run_dir, train=args.train)
         files = {name: sha((run_dir / name).read_bytes()) for name in ("log.jsonl", "actor_best.txt", "actor_last.txt")}
         shutil.copy(run_dir / "log.jsonl", out / "thesis_log.jsonl")
         shutil.copy(run_dir / "actor_last.txt", out / "thesis_actor_last.txt")

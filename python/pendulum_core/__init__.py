@@ -12,8 +12,8 @@ from ._core import (
     State,
     annealed_beta,
 )
-from .params import load_preset, make_params, param_names, params_from_dict, params_to_dict, preset_names
-from .simulation import ClassicalController, ContextPolicy, Trajectory, pd_reference, simulate
+from .model.params import load_preset, make_params, param_names, params_from_dict, params_to_dict, preset_names
+from .model.simulation import ClassicalController, ContextPolicy, Trajectory, pd_reference, simulate
 from ._core import load_mlp, save_mlp
 
 __all__ = [
@@ -42,6 +42,6 @@ __all__ = [
 ]
 __version__ = "0.1.0"
 
-from . import gym_env as _gym_env
+from .model import gym_env as _gym_env
 
 _gym_env.register()

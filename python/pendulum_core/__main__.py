@@ -1,4 +1,13 @@
-"""Command line: python -m pendulum_core simulate [--duration 60] [--seeds 5] [--set key=value ...]"""
+"""The project's one command line:
+
+    python -m pendulum_core simulate [--duration 60] [--seeds 5] [--set key=value ...]
+    python -m pendulum_core report RUN_DIR [...]        the sway report of a trained run
+    python -m pendulum_core sweep SWEEP.json [...]      train and evaluate the points of a sweep
+    python -m pendulum_core fit --target ... [...]      fit the model to a person or a group
+    python -m pendulum_core tune CONFIG [--integral]    the best classical gains for a config's model
+    python -m pendulum_core reference-table [...]       regenerate the built-in reference table
+    python -m pendulum_core study NAME [...]            run one study (study --list names them)
+    python -m pendulum_core params [--markdown]         every model parameter with its unit and range"""
 
 from __future__ import annotations
 
@@ -8,10 +17,12 @@ import sys
 
 import numpy as np
 
-from .params import params_from_dict
-from .reference import builtin_reference
-from .simulation import pd_reference, simulate
-from .sway import MODEL_T_SKIP_S, sway_measures
+from . import _core
+from .analysis.reference import builtin_reference
+from .analysis.sway import sway_measures
+from .experiments.protocol import T_SKIP_S
+from .model.params import params_from_dict
+from .model.simulation import pd_reference, simulate
 
 
 def _overrides(pairs: list[str]) -> dict:
@@ -60,17 +71,74 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _range_text(lo: float, hi: float, lo_open: bool, hi_open: bool) -> str:
+    def bound(x):
+        return "inf" if x == float("inf") else ("-inf" if x == float("-inf") else f"{x:g}")
+    return f"{'(' if lo_open else '['}{bound(lo)}, {bound(hi)}{')' if hi_open else ']'}"
+
+
+def cmd_params(args: argparse.Namespace) -> int:
+    """Every model parameter from the core's one list (for_each_field): default, range, meaning."""
+    defaults, ranges = _core.Params(), _core.param_ranges()
+    rows = [(name, getattr(defaults, name), _range_text(*ranges[name]), doc) for name, doc in _core.param_fields()]
+    if args.markdown:
+        print("| parameter | default | range | meaning, unit |\n|---|---|---|---|")
+        for name, value, rng, doc in rows:
+            print(f"| `{name}` | {value:g} | {rng} | {doc} |")
+    else:
+        for name, value, rng, doc in rows:
+            print(f"{name:30s} {value:<12g} {rng:24s} {doc}")
+    return 0
+
+
+# Subcommands whose module parses its own arguments: name -> (module, help).
+FORWARDED = {
+    "report": ("experiments.report", "the sway report of a trained run (RUN_DIR)"),
+    "sweep": ("experiments.sweep", "train and evaluate every point of a sweep file"),
+    "fit": ("experiments.fit", "fit the model (and its controller) to a person or a group"),
+    "tune": ("experiments.tune", "the best classical gains for a trainer config's model"),
+    "reference-table": ("analysis.reference_table", "regenerate the built-in reference table from the data"),
+}
+
+
 def main(argv: list[str] | None = None) -> int:
+    import importlib
+
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] in FORWARDED:
+        return importlib.import_module(f"{__package__}.{FORWARDED[argv[0]][0]}").main(argv[1:])
+    if argv and argv[0] == "study":
+        from . import studies
+
+        if len(argv) < 2 or argv[1] in ("-h", "--help", "--list"):
+            print("usage: python -m pendulum_core study NAME [arguments; NAME --help for them]\n\nstudies:")
+            for name, (_, what) in studies.STUDIES.items():
+                print(f"  {name:16s} {what}")
+            return 0 if len(argv) >= 2 else 2
+        if argv[1] not in studies.STUDIES:
+            import difflib
+
+            close = difflib.get_close_matches(argv[1], list(studies.STUDIES), n=1)
+            print(f"error: unknown study '{argv[1]}'" + (f"; did you mean '{close[0]}'?" if close else "") +
+                  f" (studies: {', '.join(studies.STUDIES)})", file=sys.stderr)
+            return 2
+        return studies.main(argv[1], argv[2:])
     ap = argparse.ArgumentParser(prog="python -m pendulum_core", description="Stance model tools")
     sub = ap.add_subparsers(dest="command", required=True)
     s = sub.add_parser("simulate", help="closed-loop runs of the PD reference controller, with sway figures")
     s.add_argument("--duration", type=float, default=60.0, help="seconds per run (default 60)")
     s.add_argument("--seeds", type=int, default=5, help="number of runs, seeds 0..n-1 (default 5)")
-    s.add_argument("--t-skip", type=float, default=MODEL_T_SKIP_S,
-                   help=f"initial transient to discard, s (default {MODEL_T_SKIP_S:g})")
+    s.add_argument("--t-skip", type=float, default=T_SKIP_S,
+                   help=f"initial transient to discard, s (default {T_SKIP_S:g})")
     s.add_argument("--raw", action="store_true", help="measure COP without the 10 Hz low-pass")
     s.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a model parameter")
     s.set_defaults(func=cmd_simulate)
+    pr = sub.add_parser("params", help="every model parameter with its default, range and unit")
+    pr.add_argument("--markdown", action="store_true", help="as a Markdown table (docs/model.md)")
+    pr.set_defaults(func=cmd_params)
+    for name, (_, what) in FORWARDED.items():
+        sub.add_parser(name, help=what, add_help=False)
+    sub.add_parser("study", help="run one study: study NAME [...] (study --list names them)", add_help=False)
     args = ap.parse_args(argv)
     return args.func(args)
 

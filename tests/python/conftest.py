@@ -18,7 +18,7 @@ def shared_data():
 def ray_local():
     """A local Ray with the machine's two cores (as CI has), shared by the tests that need one."""
     pytest.importorskip("ray", reason="Ray is the optional extra 'sweep' (pip install -e '.[sweep]')")
-    from pendulum_core import cluster
+    from pendulum_core.experiments import cluster
 
     ray = cluster.start(num_cpus=2)
     yield ray

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import pendulum_core as pc
-from pendulum_core.context import load_context_policy
+from pendulum_core.model.context import load_context_policy
 
 FIELDS = [("stiffness", 30.0, 300.0, True), ("damping", 0.5, 10.0, False), ("slow_disturbance", 0.5, 2.5, True)]
 

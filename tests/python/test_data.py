@@ -5,10 +5,10 @@ import gzip
 import numpy as np
 import pytest
 
-from pendulum_core import sway
-from pendulum_core.data import (DataError, hbedb_trial_files, load_com_trajectory, load_hbedb_metadata,
+from pendulum_core.analysis import sway
+from pendulum_core.analysis.data import (DataError, hbedb_trial_files, load_com_trajectory, load_hbedb_metadata,
                                 load_hbedb_trial)
-from pendulum_core.reference import builtin_reference, compare, hbedb_measures, reference_ranges
+from pendulum_core.analysis.reference import builtin_reference, compare, hbedb_measures, reference_ranges
 
 HEADER = "Time[s]\tFx[N]\tFy[N]\tFz[N]\tMx[Nm]\tMy[Nm]\tMz[Nm]\tCOPx[cm]\tCOPy[cm]\n"
 

@@ -6,8 +6,9 @@ import pytest
 import scipy.signal
 
 import pendulum_core as pc
-from pendulum_core import distance as dist
-from pendulum_core.data import hbedb_trial_files, load_hbedb_metadata, load_hbedb_trial
+from pendulum_core.analysis import distance as dist
+from pendulum_core.analysis.data import hbedb_trial_files, load_hbedb_metadata, load_hbedb_trial
+from pendulum_core.experiments import protocol
 
 
 def _profile(scale_values=1.0, scale_psd=1.0, **overrides):
@@ -62,7 +63,7 @@ def test_weights_are_checked():
 def test_model_side_drops_5_s_and_low_passes_like_the_recordings():
     traj = pc.simulate(pc.make_params(preset="delayed"), duration=65.0, seed=3,
                        policy=pc.ClassicalController.relative(pc.make_params(preset="delayed"), 1.36, 0.62))
-    got = dist.run_profile(traj)
+    got = protocol.run_profile(traj)
     # numpy/scipy by hand: skip 500 samples, mm, 4th-order Butterworth at 10 Hz forwards and backwards.
     x = traj.cop[500:] * 1e3
     b, a = scipy.signal.butter(4, 10.0, fs=100.0)

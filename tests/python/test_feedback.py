@@ -50,7 +50,7 @@ def test_classical_closed_loop_matches_the_numpy_reference(extra):
     drawn = pc.Environment(p, seed=3).state  # the reset's own draws of z and the first sensory noise
     ref = rk4_rollout(p, 0.02, -0.01, xi=xi, policy=numpy_classical(ctl.kp, ctl.kd, ctl.ki, p), n=n,
                       z0=drawn.disturbance, eta0=(drawn.eta_theta, drawn.eta_omega), phi0=drawn.tremor_phase)
-    for name in (n for n, _, _ in pc.simulation.COLUMNS if n not in pc.simulation.ML_COLUMNS):
+    for name in (n for n, _, _ in pc.model.simulation.COLUMNS if n not in pc.model.simulation.ML_COLUMNS):
         if name != "t":
             np.testing.assert_allclose(getattr(tr, name), ref[name], rtol=0, atol=1e-11, err_msg=name)
     assert np.abs(tr.theta).max() > 1e-3 and not tr.terminated
@@ -130,7 +130,7 @@ def test_gym_env_takes_a_preset_and_reports_every_signal():
 
 
 def test_tuned_classical_gains_are_a_local_optimum_of_the_evaluation_cost():
-    from pendulum_core.classical import evaluate, tune_gains
+    from pendulum_core.model.classical import evaluate, tune_gains
     p = pc.make_params(preset="delayed")
     seeds, seconds = range(1000000, 1000003), 20.0
     tuned = tune_gains(p, seeds=seeds, seconds=seconds)

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import pendulum_core as pc
-from pendulum_core import distance as dist
-from pendulum_core import fit
+from pendulum_core.analysis import distance as dist
+from pendulum_core.experiments import fit
 
 pytest.importorskip("cma", reason="cma is the optional extra 'sweep' (pip install -e '.[sweep]')")
 

@@ -9,7 +9,7 @@ from gymnasium.utils.env_checker import check_env
 from gymnasium.vector import SyncVectorEnv
 
 import pendulum_core as pc
-from pendulum_core.gym_env import ENV_ID, THESIS_ID, InvertedPendulumSwayEnv, InvertedPendulumSwayVectorEnv
+from pendulum_core.model.gym_env import ENV_ID, THESIS_ID, InvertedPendulumSwayEnv, InvertedPendulumSwayVectorEnv
 
 
 def test_gymnasium_env_checker_passes():

@@ -5,15 +5,14 @@ re-reading of the population table, and the report script end to end."""
 import csv
 import json
 import pathlib
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 
 import pendulum_core as pc
-from pendulum_core import parkinson, sway
-from pendulum_core.data import load_hbedb_metadata
+from pendulum_core.studies import parkinson
+from pendulum_core.analysis import sway
+from pendulum_core.analysis.data import load_hbedb_metadata
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 
@@ -88,12 +87,10 @@ def test_participant_summary_matches_a_plain_reading_of_the_table(shared_data):
     assert s.group[("Open", "Firm")]["area_mm2"] == pytest.approx(tuple(np.percentile(medians, [5, 50, 95])))
 
 
-def test_report_script_runs_for_the_classical_controller(shared_data, tmp_path):
+def test_study_runs_for_the_classical_controller(shared_data, tmp_path):
     out = tmp_path / "pd"
-    result = subprocess.run([sys.executable, str(ROOT / "tools" / "parkinson_report.py"), "--data", str(shared_data),
-                             "--sweeps", str(tmp_path / "none"), "--seconds", "20", "--out", str(out)],
-                            capture_output=True, text=True, timeout=300)
-    assert result.returncode == 0, result.stderr
+    assert parkinson.main(["--data", str(shared_data), "--sweeps", str(tmp_path / "none"), "--seconds", "20",
+                           "--out", str(out)]) == 0
     report = (out / "report.md").read_text()
     assert "## Classical controller" in report and "## Learned controller" not in report
     assert "Subject 68 (Parkinson's disease)" in report

@@ -8,8 +8,9 @@ import textwrap
 import numpy as np
 
 import pendulum_core as pc
-from pendulum_core import plots
-from pendulum_core.reference import builtin_reference, model_sway
+from pendulum_core.analysis import plots
+from pendulum_core.analysis.reference import builtin_reference
+from pendulum_core.experiments.protocol import model_sway
 
 
 def test_importing_and_drawing_leaves_the_backend_and_pyplot_alone(tmp_path):
@@ -19,7 +20,7 @@ def test_importing_and_drawing_leaves_the_backend_and_pyplot_alone(tmp_path):
         import sys, matplotlib
         matplotlib.use("template")
         before = matplotlib.get_backend()
-        import pendulum_core.plots as plots
+        import pendulum_core.analysis.plots as plots
         assert matplotlib.get_backend() == before, (before, matplotlib.get_backend())
         fig = plots.learning_curves([], [], None)
         fig.savefig({str(tmp_path / "a.png")!r})
@@ -40,9 +41,9 @@ def test_every_report_figure_saves_as_png(tmp_path):
     ms = model_sway(runs)
     human = np.sin(np.linspace(0, 20, 2000))
     figures = {
-        "sway": plots.sway_traces(runs[0], human_cop_mm=human, human_com_mm=0.5 * human, human_label="test"),
+        "sway": plots.sway_traces(runs[0], t_skip_s=5.0, human_cop_mm=human, human_com_mm=0.5 * human, human_label="test"),
         "psd": plots.psd_against_reference(ms.spectrum, builtin_reference(), pd=ms.spectrum),
-        "torque": plots.torque_and_velocity(runs[0]),
+        "torque": plots.torque_and_velocity(runs[0], t_skip_s=5.0),
         "learning": plots.learning_curves([{"step": 1, "return": -1.0}], [{"step": 1, "survival": 1.0,
                                                                            "mean_cost": 1e-4}], {"mean_cost": 1e-4}),
     }

@@ -8,10 +8,11 @@ from html.parser import HTMLParser
 import numpy as np
 
 import pendulum_core as pc
-from pendulum_core import report
-from pendulum_core.data import load_com_trajectory, load_hbedb_metadata
-from pendulum_core.reference import MEASURES, builtin_reference, reference_ranges
-from pendulum_core.runs import evaluate_policy, load_run
+from pendulum_core.experiments import report
+from pendulum_core.analysis.data import load_com_trajectory, load_hbedb_metadata
+from pendulum_core.analysis.reference import MEASURES, builtin_reference, reference_ranges
+from pendulum_core.experiments import protocol
+from pendulum_core.experiments.runs import load_run
 
 
 def make_run(tmp_path, gain=1.0, name="run", **env):
@@ -36,9 +37,9 @@ def make_run(tmp_path, gain=1.0, name="run", **env):
 def test_load_run_and_evaluate_against_pd(tmp_path):
     run = load_run(make_run(tmp_path))
     assert run.reference["mean_cost"] == 4.7e-5 and len(run.evals) == 1 and len(run.episodes) == 1
-    e = evaluate_policy(run.params, run.actor, seeds=range(3), duration=20)
-    assert e.survived.all()
-    assert abs(e.cost_vs_pd - 1.0) < 1e-9  # the same controller
+    e = protocol.evaluate(run.params, run.actor, protocol.Protocol(runs=3, seconds=20, seed0=0))
+    assert e.survived.all() and len(e.trajectories) == 3 and [t.duration for t in e.trajectories] == [20.0] * 3
+    assert abs(e.cost_vs_reference - 1.0) < 1e-9  # the same controller
 
 
 def test_report_writes_figures_table_and_page(tmp_path, shared_data):
@@ -166,7 +167,7 @@ def test_report_errors_are_clear(tmp_path, capsys):
 
 def test_stability_curves_draws_every_run_against_the_pd_lines():
     import numpy as np
-    from pendulum_core.plots import stability_curves
+    from pendulum_core.analysis.plots import stability_curves
 
     steps = np.arange(1000, 6000, 1000)
     curves = {"seed 0": (steps, np.array([800.0, 0.5, 0.4, 0.4, 0.4])), "seed 1": (steps, np.full(5, 2.0))}

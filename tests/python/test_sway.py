@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from pendulum_core import sway
+from pendulum_core.analysis import sway
 
 FS = 100.0
 
@@ -82,7 +82,12 @@ def test_sway_measures_skip_and_filter_options():
 def test_one_transient_constant_for_the_model():
     import inspect
 
-    from pendulum_core import plots, reference
+    from pendulum_core.analysis import plots
+    from pendulum_core.experiments import protocol
 
-    for f in (reference.model_sway, plots.sway_traces, plots.torque_and_velocity):
-        assert inspect.signature(f).parameters["t_skip_s"].default is sway.MODEL_T_SKIP_S, f.__name__
+    # The protocol's measuring functions default to its one transient; the figures take it from their caller.
+    for f in (protocol.cop_mm, protocol.model_sway, protocol.com_rms_mm, protocol.simulate_analysed):
+        assert inspect.signature(f).parameters["t_skip_s"].default is protocol.T_SKIP_S, f.__name__
+    for f in (plots.sway_traces, plots.torque_and_velocity):
+        assert inspect.signature(f).parameters["t_skip_s"].default is inspect.Parameter.empty, f.__name__
+    assert protocol.DEFAULT.t_skip_s == protocol.T_SKIP_S

@@ -1,4 +1,4 @@
-"""pendulum_core.sweep: expansion and validation of sweep files, evaluation of a run against an
+"""experiments.sweep: expansion and validation of sweep files, evaluation of a run against an
 independent computation, and sweeps on a local Ray (two CPUs) that resume and survive faults."""
 
 import csv
@@ -18,8 +18,10 @@ from scipy import integrate
 from scipy import signal as sps
 
 import pendulum_core as pc
-from pendulum_core import sweep as sw
-from pendulum_core.reference import BUILTIN
+from pendulum_core.experiments import sweep as sw
+from pendulum_core.experiments import sweep_spec as spec_
+from pendulum_core.experiments import trainer
+from pendulum_core.analysis.reference import BUILTIN
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 
@@ -62,7 +64,7 @@ def write_sweep(folder, name="sweep.json", **spec):
 
 
 def run_sweep(folder, sweep_file, *args, timeout=240):
-    return subprocess.run([sys.executable, "-m", "pendulum_core.sweep", str(sweep_file), "--workers", "2", *args],
+    return subprocess.run([sys.executable, "-m", "pendulum_core", "sweep", str(sweep_file), "--workers", "2", *args],
                           capture_output=True, text=True, cwd=folder, timeout=timeout)
 
 
@@ -70,7 +72,7 @@ def start_sweep(folder, sweep_file, *args):
     """The sweep as a background process in a session of its own (so that what Ray leaves behind
     can be cleaned up with the session), its output in FOLDER/sweep.log."""
     with open(folder / "sweep.log", "w") as log:
-        return subprocess.Popen([sys.executable, "-m", "pendulum_core.sweep", str(sweep_file), *args], cwd=folder,
+        return subprocess.Popen([sys.executable, "-m", "pendulum_core", "sweep", str(sweep_file), *args], cwd=folder,
                                 stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
 
 
@@ -132,7 +134,7 @@ def mtimes(out, name):
 
 def test_grid_expands_to_the_product_and_ids_follow_the_overrides_not_the_order(base):
     grid = {"env.filter_factor": [0.1, 0.5], "agent.actor_lr": [1e-4, 3e-4, 1e-3]}
-    s = sw.parse_sweep({"base": str(base), "grid": grid}, base.parent / "a.json")
+    s = spec_.parse_sweep({"base": str(base), "grid": grid}, base.parent / "a.json")
     assert [p.overrides for p in s.points] == [
         {"env.filter_factor": f, "agent.actor_lr": lr} for f in (0.1, 0.5) for lr in (1e-4, 3e-4, 1e-3)]
     assert s.swept == ["env.filter_factor", "agent.actor_lr"]
@@ -142,23 +144,23 @@ def test_grid_expands_to_the_product_and_ids_follow_the_overrides_not_the_order(
     assert s.points[0].id.startswith("actor_lr=0.0001_filter_factor=0.1-")
     # The same points written in another order map to the same directories.
     other = {"agent.actor_lr": [1e-3, 3e-4, 1e-4], "env.filter_factor": [0.5, 0.1]}
-    s2 = sw.parse_sweep({"base": str(base), "grid": other}, base.parent / "a.json")
+    s2 = spec_.parse_sweep({"base": str(base), "grid": other}, base.parent / "a.json")
     assert {json.dumps(p.overrides, sort_keys=True): p.id for p in s2.points} == ids
     # A value that differs in the last digit is another point.
-    assert sw.point_id({"env.filter_factor": 0.1}) != sw.point_id({"env.filter_factor": 0.1000001})
+    assert spec_.point_id({"env.filter_factor": 0.1}) != spec_.point_id({"env.filter_factor": 0.1000001})
 
 
 def test_list_seeds_and_fixed_overrides(base):
     points = [{"env.filter_factor": 0.2}, {"agent.algorithm": "td3", "env.filter_factor": 0.4}]
     spec = {"base": str(base), "list": points,
             "seeds": [3, 4], "set": {"train.total_steps": 2000}, "out": "elsewhere"}
-    s = sw.parse_sweep(spec, base.parent / "b.json")
+    s = spec_.parse_sweep(spec, base.parent / "b.json")
     assert [p.overrides for p in s.points] == [
         {"env.filter_factor": 0.2, "train.seed": 3}, {"env.filter_factor": 0.2, "train.seed": 4},
         {"agent.algorithm": "td3", "env.filter_factor": 0.4, "train.seed": 3},
         {"agent.algorithm": "td3", "env.filter_factor": 0.4, "train.seed": 4}]
     assert s.swept == ["env.filter_factor", "train.seed", "agent.algorithm"]
-    assert s.train_args(s.points[2]) == [
+    assert trainer.config_args(s.base, s.overrides(s.points[2])) == [
         "--config", str(base.resolve()), "--set", "train.total_steps=2000", "--set", 'agent.algorithm="td3"',
         "--set", "env.filter_factor=0.4", "--set", "train.seed=3"]
     assert s.out == (pathlib.Path.cwd() / "elsewhere").resolve()
@@ -173,7 +175,7 @@ def test_random_sample_is_seeded_reproducible_and_follows_its_distributions(base
 
     def sample(n, seed):
         spec = {"base": str(base), "random": {"n": n, "seed": seed, "params": params}}
-        return [p.overrides for p in sw.parse_sweep(spec, base.parent / "r.json").points]
+        return [p.overrides for p in spec_.parse_sweep(spec, base.parent / "r.json").points]
 
     a = sample(2000, 7)
     assert a == sample(2000, 7)
@@ -197,7 +199,6 @@ def test_random_sample_is_seeded_reproducible_and_follows_its_distributions(base
     ({"grid": {"env.filter_factor": [0.1]}, "list": [{}]}, "exactly one of"),
     ({"grid": {"env.filter_factor": 0.1}}, "'grid.env.filter_factor' must be a non-empty list"),
     ({"grid": {"filter_factor": [0.1]}}, "'filter_factor' is not a dotted config key"),
-    ({"grid": {"model.filter_factor": [0.1]}}, "'model.filter_factor' names no config section"),
     ({"grid": {"output.run_dir": ["x"]}}, "'output.run_dir' is set by the sweep"),
     ({"grid": {"env.filter_factor": [0.1, None]}}, "a value of 'grid.env.filter_factor'"),
     ({"list": [{"env.filter_factor": 0.1}, {"env.filter_factor": 0.1}]}, "points 0 and 1 are the same"),
@@ -213,7 +214,7 @@ def test_random_sample_is_seeded_reproducible_and_follows_its_distributions(base
     ({"grid": {"env.filter_factor": [0.1]}, "set": {"env.filter_factor": 0.2}},
      "'env.filter_factor' is both swept and in 'set'"),
     ({"grid": {"train.seed": [1]}, "seeds": [0, 1]}, "'train.seed' is set by 'seeds'"),
-    ({"grid": {"env.filter_factor": [0.1]}, "eval": {"seconds": 5}}, "'eval.seconds' must be > 10"),
+    ({"grid": {"env.filter_factor": [0.1]}, "eval": {"seconds": 5}}, "'eval': 'seconds' must be at least 10"),
     ({"grid": {"env.filter_factor": [0.1]}, "eval": {"sedes": 5}}, "unknown key 'sedes'; did you mean 'seeds'?"),
     ({"grid": {"env.filter_factor": [0.1]}, "eval": {"vision": "Shut"}}, "no built-in reference"),
     ({"grid": {"env.filter_factor": [0.1]}, "base": "nowhere.json"}, "'base' = 'nowhere.json': no such file"),
@@ -221,8 +222,8 @@ def test_random_sample_is_seeded_reproducible_and_follows_its_distributions(base
 ])
 def test_bad_sweep_files_fail_with_a_message_that_names_the_key(base, spec, needle):
     spec = {"base": str(base), **spec}
-    with pytest.raises(sw.SweepError) as e:
-        sw.parse_sweep(spec, base.parent / "bad.json")
+    with pytest.raises(spec_.SweepError) as e:
+        spec_.parse_sweep(spec, base.parent / "bad.json")
     assert needle in str(e.value) and "\n" not in str(e.value)
     assert str(e.value).startswith(str(base.parent / "bad.json"))
 
@@ -308,39 +309,39 @@ def _fake_trainer(tmp_path, body):
 def test_run_point_tells_a_killed_trainer_from_a_failed_or_diverged_one(tmp_path):
     run_dir, lock = str(tmp_path / "points" / "p"), str(tmp_path / "lock")
     with pytest.raises(sw.TrainerKilled):
-        sw.run_point(_fake_trainer(tmp_path, "kill -KILL $$"), [], run_dir, lock, EVAL)
+        sw.run_point(_fake_trainer(tmp_path, "kill -KILL $$"), "cfg.json", {}, run_dir, lock, EVAL)
     with pytest.raises(sw.TrainerKilled, match="interrupted"):
-        sw.run_point(_fake_trainer(tmp_path, "echo 'interrupted at step 9' >&2; exit 130"), [], run_dir, lock, EVAL)
+        sw.run_point(_fake_trainer(tmp_path, "echo 'interrupted at step 9' >&2; exit 130"), "cfg.json", {}, run_dir, lock, EVAL)
     with pytest.raises(sw.TrainerFailed, match="exit status 1: error: boom"):
-        sw.run_point(_fake_trainer(tmp_path, "echo 'error: boom' >&2; exit 1"), [], run_dir, lock, EVAL)
-    out = sw.run_point(_fake_trainer(tmp_path, "echo 'error: non-finite loss' >&2; exit 3"), [], run_dir, lock, EVAL)
+        sw.run_point(_fake_trainer(tmp_path, "echo 'error: boom' >&2; exit 1"), "cfg.json", {}, run_dir, lock, EVAL)
+    out = sw.run_point(_fake_trainer(tmp_path, "echo 'error: non-finite loss' >&2; exit 3"), "cfg.json", {}, run_dir, lock, EVAL)
     assert out["status"] == "diverged" and out["measures"] == {} and "non-finite" in out["message"]
 
 
 def test_run_point_replaces_what_an_unfinished_attempt_left_and_nothing_else(train_exe, base, tmp_path):
-    s = sw.parse_sweep({"base": str(base), "grid": {"env.filter_factor": [0.4]}, "out": str(tmp_path / "out")},
+    s = spec_.parse_sweep({"base": str(base), "grid": {"env.filter_factor": [0.4]}, "out": str(tmp_path / "out")},
                        tmp_path / "s.json")
     point = s.points[0]
     run_dir, lock = s.point_dir(point), str(tmp_path / "lock")
     # Killed mid-training (as SIGKILL would): a run directory without its final files.
-    killed = subprocess.run([str(train_exe), *s.train_args(point), "--run-dir", str(run_dir), "--kill-at-step", "700"],
+    killed = subprocess.run([str(train_exe), *trainer.config_args(s.base, s.overrides(point)), "--run-dir", str(run_dir), "--kill-at-step", "700"],
                             capture_output=True, text=True)
     assert killed.returncode == 137 and not (run_dir / "summary.json").exists()
-    out = sw.run_point(str(train_exe), s.train_args(point), str(run_dir), lock, EVAL)
+    out = sw.run_point(str(train_exe), str(s.base), s.overrides(point), str(run_dir), lock, EVAL)
     assert out["status"] == "ok" and out["measures"]["survival"] >= 0
     assert json.loads((run_dir / "summary.json").read_text())["total_steps"] == 1500
     # Killed while the trainer replaced it: no config.json, only the trainer's files. Cleared, retrained.
     for name in ("config.json", "log.jsonl", "timing.jsonl", "summary.json"):
         (run_dir / name).unlink()
     (run_dir / "config.json.tmp").write_text("{")
-    out = sw.run_point(str(train_exe), s.train_args(point), str(run_dir), lock, EVAL)
+    out = sw.run_point(str(train_exe), str(s.base), s.overrides(point), str(run_dir), lock, EVAL)
     assert out["status"] == "ok" and (run_dir / "config.json").is_file() and not (run_dir / "config.json.tmp").exists()
     # A directory with someone else's file in it is not the sweep's to delete: the trainer refuses it.
     for f in run_dir.iterdir():
         f.unlink()
     (run_dir / "notes.txt").write_text("mine")
     with pytest.raises(sw.TrainerFailed, match="not a run directory"):
-        sw.run_point(str(train_exe), s.train_args(point), str(run_dir), lock, EVAL)
+        sw.run_point(str(train_exe), str(s.base), s.overrides(point), str(run_dir), lock, EVAL)
     assert (run_dir / "notes.txt").read_text() == "mine"
 
 
@@ -384,8 +385,8 @@ def test_a_sweep_trains_every_point_writes_the_summary_and_resumes(train_exe, ra
     # one point and reordered: the two damaged points and the new one are trained, the last kept.
     ids = {float(row["env.filter_factor"]): row["id"] for row in rows}
     killed = out / "points" / ids[0.3]
-    s = sw.load_sweep(f)
-    r0 = subprocess.run([str(train_exe), *s.train_args(s.points[0]), "--run-dir", str(killed), "--overwrite",
+    s = spec_.load_sweep(f)
+    r0 = subprocess.run([str(train_exe), *trainer.config_args(s.base, s.overrides(s.points[0])), "--run-dir", str(killed), "--overwrite",
                          "--kill-at-step", "700"], capture_output=True, text=True)
     assert r0.returncode == 137 and not (killed / "result.json").exists()
     (killed / "result.json.tmp").write_text('{"id": "')
@@ -498,7 +499,7 @@ def test_two_sweeps_never_share_an_out_folder(train_exe, base, tmp_path, capsys)
 
 
 def test_the_sweep_figure_has_a_column_per_varied_parameter_and_a_row_per_measure(tmp_path):
-    from pendulum_core import plots
+    from pendulum_core.analysis import plots
 
     rng = np.random.default_rng(0)
     n = 40

@@ -6,11 +6,13 @@ import numpy as np
 import pytest
 
 import pendulum_core as pc
-from pendulum_core import distance as dist
-from pendulum_core import plots, two_axes
-from pendulum_core.data import hbedb_trial_files, load_hbedb_metadata, load_hbedb_trial
-from pendulum_core.reference import builtin_reference
-from pendulum_core.simulation import ML_COLUMNS, Trajectory
+from pendulum_core.analysis import distance as dist
+from pendulum_core.analysis import plots
+from pendulum_core.analysis import population as two_axes
+from pendulum_core.analysis.data import hbedb_trial_files, load_hbedb_metadata, load_hbedb_trial
+from pendulum_core.analysis.reference import builtin_reference
+from pendulum_core.model.simulation import COLUMNS, ML_COLUMNS, Trajectory
+from pendulum_core.experiments import protocol
 
 from reference_model import two_axis_rollout
 
@@ -23,7 +25,7 @@ FEEDBACK = dict(sensory_delay=0.1, sensory_noise_theta=2e-4, sensory_noise_omega
 
 
 def _columns(tr):
-    return {name: getattr(tr, name) for name, _, _ in pc.simulation.COLUMNS if name not in ML_COLUMNS}
+    return {name: getattr(tr, name) for name, _, _ in COLUMNS if name not in ML_COLUMNS}
 
 
 @pytest.mark.parametrize("preset", ["thesis", "young_adult"])
@@ -103,14 +105,14 @@ def test_open_loop_two_axis_actions_and_their_shape():
 
 def test_gymnasium_two_axis_env():
     import gymnasium
-    env = gymnasium.make(pc.gym_env.ENV_ID, preset="young_adult", ml_axis=True)
+    env = gymnasium.make(pc.model.gym_env.ENV_ID, preset="young_adult", ml_axis=True)
     obs, _ = env.reset(seed=0)
     assert env.action_space.shape == (2,) and obs.shape == (2 * env.unwrapped.params.axis_observation_dim,)
     obs, reward, terminated, truncated, info = env.step(np.array([0.0, 0.01], dtype=np.float32))
     assert "cop_ml" in info and "com_ml" in info
     with pytest.raises(ValueError):
         env.step(np.array([0.0], dtype=np.float32))
-    vec = gymnasium.make_vec(pc.gym_env.ENV_ID, num_envs=3, vectorization_mode="vector_entry_point", ml_axis=True)
+    vec = gymnasium.make_vec(pc.model.gym_env.ENV_ID, num_envs=3, vectorization_mode="vector_entry_point", ml_axis=True)
     vec.reset(seed=1)
     _, _, _, _, info = vec.step(np.zeros((3, 2)))
     assert info["cop_ml"].shape == (3,)
@@ -120,19 +122,19 @@ def test_ml_profile_measures_the_ml_cop():
     p = pc.make_params(preset="young_adult", ml_axis=True)
     ctl = pc.ClassicalController.relative(p, 1.549, 0.5254, 0.0, 1.6, 0.35)
     tr = pc.simulate(p, policy=ctl, duration=40, seed=2)
-    ml = dist.run_profile(tr, axis="ml")
-    x = dist.model_signal(tr.cop_ml, tr.fs)
+    ml = protocol.run_profile(tr, axis="ml")
+    x = protocol.cop_mm(tr, "ml")
     assert ml.values["ap_rms_mm"] == pytest.approx(np.std(x), rel=1e-12)
-    assert ml.values["ap_rms_mm"] != pytest.approx(dist.run_profile(tr).values["ap_rms_mm"])
+    assert ml.values["ap_rms_mm"] != pytest.approx(protocol.run_profile(tr).values["ap_rms_mm"])
     with pytest.raises(ValueError):
-        dist.run_profile(pc.simulate(pc.make_params(), duration=10), axis="ml")
+        protocol.run_profile(pc.simulate(pc.make_params(), duration=10), axis="ml")
 
 
 def _as_trajectory(trial):
     """A recording dressed as a two-axis model run (COP in m), to run it through the model's path."""
     n = trial.ap_mm.size
     zeros = np.zeros(n)
-    cols = {name: zeros for name, _, _ in pc.simulation.COLUMNS}
+    cols = {name: zeros for name, _, _ in COLUMNS}
     cols.update(cop=trial.ap_mm * 1e-3, cop_ml=trial.ml_mm * 1e-3, t=np.arange(n) / trial.fs_hz)
     return Trajectory(terminated=False, dt=1.0 / trial.fs_hz, **cols)
 
@@ -142,7 +144,7 @@ def test_the_models_two_axis_measures_are_the_datasets_own_values(shared_data):
     for path in hbedb_trial_files(shared_data)[::7]:
         trial = load_hbedb_trial(path, table)
         i = np.flatnonzero(table.trial == trial.name)[0]
-        ours = two_axes.run_measures(_as_trajectory(trial), t_skip_s=0.0, lowpass_hz=None)
+        ours = protocol.two_axis_measures(_as_trajectory(trial), t_skip_s=0.0, lowpass_hz=None)
         assert ours["ellipse_area_mm2"] == pytest.approx(table.cop_area_cm2[i] * 100, rel=1e-9), trial.name
         assert ours["resultant_velocity_mm_s"] == pytest.approx(table.cop_velocity_cm_s[i] * 10, rel=1e-9)
         assert ours["mean_frequency_hz"] == pytest.approx(table.cop_mean_frequency_hz[i], rel=1e-9)
@@ -160,7 +162,7 @@ def test_population_ranges_and_the_comparison(shared_data):
     p = pc.make_params(preset="young_adult", ml_axis=True)
     ctl = pc.ClassicalController.relative(p, 1.549, 0.5254, 0.0, 1.6, 0.35)
     runs = [pc.simulate(p, policy=ctl, duration=65, seed=s) for s in (1, 2, 3)]
-    c = two_axes.compare_population(runs, table)
+    c = two_axes.compare_population([protocol.two_axis_measures(r) for r in runs], table)
     assert c.runs == 3 and [r.name for r in c.rows] == ["resultant_velocity_mm_s", "ellipse_area_mm2",
                                                          "mean_frequency_hz"]
     for row in c.rows:
@@ -168,7 +170,7 @@ def test_population_ranges_and_the_comparison(shared_data):
         assert row.model_median == pytest.approx(np.median(v)) and row.model_min <= row.model_median <= row.model_max
         assert row.within == (row.reference.p5 <= row.model_median <= row.reference.p95)
     with pytest.raises(ValueError):
-        two_axes.run_measures(pc.simulate(pc.make_params(), duration=10))
+        protocol.two_axis_measures(pc.simulate(pc.make_params(), duration=10))
 
 
 def test_statokinesigram_is_a_figure_of_two_panels():

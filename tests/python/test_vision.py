@@ -9,8 +9,10 @@ import numpy as np
 import pytest
 
 import pendulum_core as pc
-from pendulum_core import distance as dist
-from pendulum_core import fit, vision
+from pendulum_core.analysis import distance as dist
+from pendulum_core.experiments import fit
+from pendulum_core.analysis import romberg as vision
+from pendulum_core.experiments import protocol
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 
@@ -65,7 +67,7 @@ def test_the_presets_romberg_quotients_lie_within_peoples_interquartile_range(sh
         # 1000 runs: F50 moves in 1/60 Hz bins, and the median of fewer runs may sit a bin away.
         runs = [pc.simulate(p, policy=ctl, duration=65.0, seed=s) for s in range(300001, 301001)]
         assert not any(t.terminated for t in runs)
-        profiles[name] = dist.median_profile([dist.run_profile(t) for t in runs])
+        profiles[name] = protocol.median_profile(runs)
     comparison = vision.compare(vision.model_romberg(profiles["open"], profiles["closed"]),
                                 vision.subject_romberg(shared_data))
     assert all(comparison.same_direction.values()), comparison.model
@@ -111,19 +113,15 @@ def test_fit_command_fits_eyes_open_and_closed_jointly(shared_data, tmp_path):
     assert json.loads((out / "best_config.json").read_text())["env"]["eyes_closed"] is False
 
 
-def test_vision_report_script_writes_the_quotient_table(shared_data, tmp_path):
-    import subprocess
-    import sys
+def test_vision_study_writes_the_quotient_table(shared_data, tmp_path, capsys):
+    from pendulum_core.studies import vision as study
 
     out = tmp_path / "vision"
-    script = [sys.executable, str(ROOT / "tools" / "vision_report.py"), "--data", str(shared_data)]
+    data_args = ["--data", str(shared_data)]
     weight = pc.make_params(preset="young_adult_eyes_closed").eyes_closed_weight_omega
-    result = subprocess.run(script + ["--runs", "2", "--seconds", "20", "--out", str(out), "--sweeps", str(tmp_path),
-                                      "--weight-scan", f"{weight!r},1", "--sets", "2", "--scan-runs", "2",
-                                      "--scan-seed-start", "300001"],
-                            capture_output=True, text=True,
-                            timeout=300)
-    assert result.returncode == 0, result.stderr
+    assert study.main(data_args + ["--runs", "2", "--seconds", "20", "--out", str(out), "--sweeps", str(tmp_path),
+                                   "--weight-scan", f"{weight!r},1", "--sets", "2", "--scan-runs", "2",
+                                   "--scan-seed-start", "300001"]) == 0
     data = json.loads((out / "romberg.json").read_text())
     assert set(data["model"]) == set(vision.ROMBERG_MEASURES)
     for m, q in data["model"].items():  # the quotient is the two conditions' values' ratio
@@ -138,6 +136,6 @@ def test_vision_report_script_writes_the_quotient_table(shared_data, tmp_path):
     assert len(rows) == 2 and all(len(cells) == 3 for cells in rows.values())  # 2 sets, then the count
     assert data["weight_scan"]["quotients"][f"{weight:g}"][0] == pytest.approx(data["model"], rel=1e-12)
     for wrong, option in ((["--weight-scan", "0.8,0"], "--weight-scan"), (["--sets", "3"], "--sets")):
-        bad = subprocess.run(script + wrong + ["--out", str(tmp_path / "bad")], capture_output=True, text=True,
-                             timeout=60)
-        assert bad.returncode == 2 and option in bad.stderr and not (tmp_path / "bad").exists()
+        with pytest.raises(SystemExit) as stop:
+            study.main(data_args + wrong + ["--out", str(tmp_path / "bad")])
+        assert stop.value.code == 2 and option in capsys.readouterr().err and not (tmp_path / "bad").exists()

@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 
 import pendulum_core as pc
-from pendulum_core import fit
-from pendulum_core.context import load_context_policy
+from pendulum_core.experiments import fit
+from pendulum_core.model.context import load_context_policy
+from pendulum_core.paths import DATA
 
 from test_train_cli import SHORT, kill_and_resume, records, run, write_config
 
@@ -125,7 +126,7 @@ def test_route_b_command_line(context_run, tmp_path, capsys):
     assert "outside the policy's context range [30, 300]" in capsys.readouterr().err
     assert fit.main([*args, "--free", "damping=1:2"]) == 2
     assert "not a context field of the policy" in capsys.readouterr().err
-    if not (fit.ROOT.parent / "shared" / "data").is_dir():
+    if not DATA.is_dir():
         pytest.skip("the reference data (../shared/data) is not here")
     out = tmp_path / "fit"
     assert fit.main([*args, "--runs", "1", "--seconds", "20", "--max-evals", "4", "--popsize", "2",
@@ -137,13 +138,10 @@ def test_route_b_command_line(context_run, tmp_path, capsys):
 
 
 def test_check_context_policy_trains_a_dedicated_controller_at_each_point(train_exe, context_run, tmp_path):
-    """tools/check_context_policy.py: the dedicated controller is the run's recipe on the point's
-    model without the context; the table compares both on the same runs by the issue's bar."""
-    import pathlib
-    import sys
+    """The context-policy study: the dedicated controller is the run's recipe on the point's model
+    without the context; the table compares both on the same runs by the study's bar."""
+    from pendulum_core.studies import context_policy as tool
 
-    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "tools"))  # as test_golden.py does
-    import check_context_policy as tool
     _, run_dir = context_run
     out = tmp_path / "check"
     argv = [str(run_dir), "--point", "stiffness=100", "--steps", "1000", "--seeds", "2", "--seconds", "10",

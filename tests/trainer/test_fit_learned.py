@@ -6,7 +6,7 @@ import json
 import pytest
 
 import pendulum_core as pc
-from pendulum_core import fit
+from pendulum_core.experiments import fit
 
 pytest.importorskip("cma", reason="cma is the optional extra 'sweep'")
 

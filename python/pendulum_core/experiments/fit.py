@@ -1,0 +1,604 @@
+"""Fitting the model to a person: CMA-ES on the distance of distance.py, each generation on Ray.
+
+    python -m pendulum_core fit --target subject:3 --controller classical
+    python -m pendulum_core fit --target group:Young:Open --controller learned --free w_omega=0.01:1:log
+
+A candidate is a set of free parameters, each in [low, high] (optionally on a log scale); CMA-ES
+searches their unit cube (Hansen's `cma`, bounds by its own transform). Its value is the median
+profile of `runs` closed-loop runs of (t_skip + seconds) s, under fixed seeds (common random
+numbers, so that two candidates differ only by their parameters), against the target's profile.
+A run that falls makes the candidate FALL_PENALTY + its fraction of fallen runs.
+
+- classical: tau_nc = -kp y_theta - kd y_omega - ki int y_theta on the delayed, noisy observation;
+  gains kp, kd, ki in units of m g l (1, s, 1/s). A candidate is a few C++ simulations.
+- learned: every candidate trains a controller with build/train on the base config plus the
+  candidate's --set overrides (a dedicated controller per candidate), then simulates its final actor (as the report does).
+  With --context-policy RUN_DIR, a candidate is only simulations of that run's context
+  policy (pendulum_core.context) at the candidate's values; the free parameters are context fields
+  inside the policy's ranges, and the base is the run's config.
+
+Free parameters are model fields (`noise_amplitude`, `sensory_delay`, the reward weights
+`w_omega`, `w_tau`, ...), the gains `kp`, `kd`, `ki`, or dotted trainer keys (`agent.actor_lr`).
+
+Writes to --out: best_config.json (the base trainer config with the fit's values: the gains as
+train.reference_kp/kd/ki), history.csv (one row per candidate), convergence.png, fit.json, and
+report.md/.html against the person with the report's figures."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import dataclasses
+import io
+import json
+import math
+import pathlib
+import shutil
+import sys
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..analysis import distance as dist
+from ..model.params import param_names, params_from_dict
+from .runs import reference_controller
+from ..model.simulation import PD_REFERENCE_GAINS
+from ..paths import CONFIGS, DATA, RUNS
+from . import protocol, trainer
+
+FALL_PENALTY = 100.0
+GAINS = ("kp", "kd", "ki")  # classical gains, units of m g l
+
+
+@dataclass(frozen=True)
+class FreeParameter:
+    name: str  # model field, kp/kd/ki, or a dotted trainer key
+    low: float
+    high: float
+    log: bool = False  # searched on a log scale
+
+    def to_unit(self, value: float) -> float:
+        lo, hi, v = (np.log(x) for x in (self.low, self.high, value)) if self.log else (self.low, self.high, value)
+        return float(np.clip((v - lo) / (hi - lo), 0.0, 1.0))
+
+    def from_unit(self, u: float) -> float:
+        u = float(np.clip(u, 0.0, 1.0))
+        if u in (0.0, 1.0):  # the bounds exactly, not exp(log(x))
+            return self.low if u == 0.0 else self.high
+        if self.log:
+            return float(np.exp(np.log(self.low) + u * (np.log(self.high) - np.log(self.low))))
+        return self.low + u * (self.high - self.low)
+
+
+def parse_free(spec: str) -> FreeParameter:
+    """NAME=LOW:HIGH[:log]."""
+    name, sep, rest = spec.partition("=")
+    parts = rest.split(":")
+    if not sep or len(parts) not in (2, 3) or (len(parts) == 3 and parts[2] != "log"):
+        raise ValueError(f"--free {spec!r}: expected NAME=LOW:HIGH or NAME=LOW:HIGH:log")
+    try:
+        low, high = float(parts[0]), float(parts[1])
+    except ValueError:
+        raise ValueError(f"--free {spec!r}: LOW and HIGH must be numbers") from None
+    log = len(parts) == 3
+    if not (np.isfinite(low) and np.isfinite(high) and low < high) or (log and low <= 0):
+        raise ValueError(f"--free {spec!r}: need LOW < HIGH (and LOW > 0 on a log scale)")
+    return FreeParameter(name, low, high, log)
+
+
+# Default free parameters. Bounds: physiological ranges around Peterka 2002's fits and the
+# stance model's spec. The loop delay is 100-250 ms (Peterka 2002 fits about 170 ms); the
+# passive stiffness stays below m g l (700 N m/rad; Loram & Lakie 2002 measure 0.6-0.9 m g l
+# in total, of which the intrinsic part is below m g l).
+COMMON_FREE = (
+    FreeParameter("noise_amplitude", 0.1, 10.0, True),
+    FreeParameter("muscle_time_constant", 0.02, 0.4, True),
+    FreeParameter("sensory_delay", 0.1, 0.25),
+    FreeParameter("sensory_noise_theta", 1e-5, 3e-3, True),
+    FreeParameter("sensory_noise_omega", 1e-5, 3e-2, True),
+    FreeParameter("slow_disturbance", 0.05, 10.0, True),
+    FreeParameter("slow_time_constant", 0.3, 60.0, True),
+    FreeParameter("stiffness", 1.0, 600.0, True),
+    FreeParameter("damping", 0.1, 100.0, True),
+)
+CLASSICAL_FREE = COMMON_FREE + (FreeParameter("kp", 0.5, 4.0, True), FreeParameter("kd", 0.05, 2.0, True))
+# A joint fit of eyes open and closed adds the visual channel, which only the eyes-open model has
+# (its noise spans the non-visual channel's range), and the sensory noise's correlation time. The
+# eyes-closed weights are not among them: their F50 terms are piecewise constant, and the presets
+# set them by a scan (the vision study); --free adds them.
+VISION_FREE = (
+    FreeParameter("sensory_noise_time_constant", 0.05, 10.0, True),
+    FreeParameter("visual_noise_theta", 1e-5, 3e-3, True),
+    FreeParameter("visual_noise_omega", 1e-5, 3e-2, True),
+)
+# Learned: the model's noises and muscle, the reward weights, and the actor's smoothness
+# weights (CAPS, Mysore et al. 2021), which decide how much of its cost a policy buys with fast
+# torque changes: a person's COP moves at 4-8 mm/s.
+LEARNED_FREE = (
+    FreeParameter("noise_amplitude", 0.1, 10.0, True),
+    FreeParameter("muscle_time_constant", 0.02, 0.4, True),
+    FreeParameter("slow_disturbance", 0.05, 10.0, True),
+    FreeParameter("w_omega", 0.01, 10.0, True),
+    FreeParameter("w_tau", 1e-4, 1.0, True),
+    FreeParameter("agent.smooth_temporal", 0.3, 300.0, True),
+    FreeParameter("agent.smooth_spatial", 0.1, 30.0, True),
+)
+
+
+_CONTEXT_RUNS: dict = {}  # run directory -> ContextPolicyRun, per process
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    distance: float
+    terms: dict[str, float]  # distance.Distance.terms, empty when a run fell
+    fell: int  # runs that fell
+    values: dict[str, float]  # the model's median measures, empty when a run fell
+
+
+@dataclass(frozen=True)
+class Condition:
+    """A further target of a joint fit, with the env values that put the model in its condition."""
+
+    name: str  # a short label, the prefix of its terms and values in the history: "closed"
+    env: dict  # e.g. {"eyes_closed": True}
+    target: dist.SwayProfile
+
+
+@dataclass
+class Problem:
+    """Everything a worker needs to evaluate a candidate (pickled to Ray once)."""
+
+    controller: str  # classical or learned
+    base_config: dict  # a trainer config (env may name a preset)
+    free: tuple[FreeParameter, ...]
+    target: dist.SwayProfile
+    weights: dist.Weights = field(default_factory=dist.Weights)
+    seeds: tuple[int, ...] = (1, 2, 3, 4)
+    seconds: float = 60.0  # analysed per run, after the protocol's transient
+    train_exe: str = ""  # build/train ("": the repository's)
+    work_dir: str = ""  # learned: where candidates train
+    train_seeds: tuple[int, ...] = ()  # learned: train each candidate with these train.seed values and
+    # score the mean distance (a recipe that works for one seed only scores badly); () = the base's seed
+    also: tuple[Condition, ...] = ()  # a joint fit: more targets, each in its condition; the candidate's
+    # distance is the sum over `target` and these, with the same free parameters in all
+    quotients: dict[str, float] = field(default_factory=dict)  # a joint fit's target ratios, measure ->
+    # also[0] / target (the data's median Romberg quotients); adds w ln(model ratio / this)^2 per measure
+    quotient_weight: float = 1.0
+    context_policy: str = ""  # learned: a context policy's run directory; no training
+
+    def context_run(self):
+        """The context policy, loaded once per process."""
+        from ..model.context import load_context_policy
+
+        key = str(pathlib.Path(self.context_policy).resolve())
+        if key not in _CONTEXT_RUNS:
+            _CONTEXT_RUNS[key] = load_context_policy(key)
+        return _CONTEXT_RUNS[key]
+
+    def values(self, unit_x) -> dict[str, float]:
+        return {p.name: p.from_unit(u) for p, u in zip(self.free, unit_x)}
+
+    def config(self, values: dict[str, float]) -> dict:
+        """The base trainer config with `values` in place."""
+        cfg = json.loads(json.dumps(self.base_config))
+        for name, v in values.items():
+            if name in GAINS:
+                cfg.setdefault("train", {})[f"reference_{name}"] = v
+            elif "." in name:
+                section, key = name.split(".", 1)
+                cfg.setdefault(section, {})[key] = v
+            else:
+                cfg.setdefault("env", {})[name] = v
+        return cfg
+
+    def evaluate(self, unit_x, tag: str = "") -> Evaluation:
+        cfg = self.config(self.values(unit_x))
+        evaluation = self._evaluate_config(cfg, self.target, tag)
+        first = evaluation
+        for c in self.also:
+            env_cfg = {**cfg, "env": {**cfg.get("env", {}), **c.env}}
+            evaluation = _joint(evaluation, c.name, self._evaluate_config(env_cfg, c.target, f"{tag}-{c.name}"))
+        if self.quotients and not evaluation.fell:
+            other = self.also[0].name
+            terms = {f"quotient:{m}": self.quotient_weight * math.log(
+                evaluation.values[f"{other}:{m}"] / first.values[m] / q) ** 2 for m, q in self.quotients.items()}
+            evaluation = Evaluation(evaluation.distance + sum(terms.values()), {**evaluation.terms, **terms},
+                                    0, evaluation.values)
+        return evaluation
+
+    def _evaluate_config(self, cfg: dict, target: dist.SwayProfile, tag: str) -> Evaluation:
+        params = params_from_dict(cfg.get("env", {}))
+        if self.controller == "classical":
+            policy = reference_controller(cfg, params)
+        elif self.context_policy:
+            policy = self.context_run().at(params)
+        else:
+            evals = []
+            for run_tag, seed in zip(self.run_tags(tag), self.train_seeds or (None,)):
+                if seed is not None:
+                    cfg.setdefault("train", {})["seed"] = seed
+                policy = self._train(cfg, run_tag)
+                evals.append(Evaluation(FALL_PENALTY + 1.0, {}, len(self.seeds), {}) if policy is None else
+                             score(params, policy, target, seeds=self.seeds, seconds=self.seconds,
+                                   weights=self.weights))
+            return evals[0] if len(evals) == 1 else _mean_evaluation(evals)
+        return score(params, policy, target, seeds=self.seeds, seconds=self.seconds, weights=self.weights)
+
+    def run_tags(self, tag: str) -> list[str]:
+        """The run directories (under work_dir) of a learned candidate: one per training seed."""
+        return [f"{tag}-s{s}" for s in self.train_seeds] if self.train_seeds else [tag]
+
+    def _train(self, cfg: dict, tag: str):
+        from .._core import load_mlp
+
+        run_dir = pathlib.Path(self.work_dir) / tag
+        if run_dir.exists():
+            shutil.rmtree(run_dir)
+        result = trainer.train(cfg, run_dir, train=self.train_exe or None)
+        if result.status == "diverged":  # the losses went non-finite: a candidate that cannot be trained
+            return None
+        (run_dir / "checkpoint.pt").unlink(missing_ok=True)  # the replay buffer: tens of MB per candidate
+        return load_mlp(str(run_dir / "actor_last.txt"))
+
+
+def _joint(first: Evaluation, name: str, other: Evaluation) -> Evaluation:
+    """Two conditions of one candidate: the summed distance; the other's terms and values prefixed."""
+    fell = first.fell + other.fell
+    return Evaluation(first.distance + other.distance,
+                      {} if fell else {**first.terms, **{f"{name}:{k}": v for k, v in other.terms.items()}},
+                      fell, {} if fell else {**first.values, **{f"{name}:{k}": v for k, v in other.values.items()}})
+
+
+def _mean_evaluation(evals: list[Evaluation]) -> Evaluation:
+    """Several trainings of one candidate: the mean distance and terms; values of those that stood."""
+    standing = [e for e in evals if not e.fell]
+    terms = ({k: float(np.mean([e.terms[k] for e in standing])) for k in standing[0].terms}
+             if len(standing) == len(evals) else {})
+    values = {k: float(np.mean([e.values[k] for e in standing])) for k in standing[0].values} if standing else {}
+    return Evaluation(float(np.mean([e.distance for e in evals])), terms, sum(e.fell for e in evals), values)
+
+
+def score(params, policy, target: dist.SwayProfile, *, seeds, seconds: float = 60.0,
+          weights: dist.Weights = dist.Weights()) -> Evaluation:
+    """Distance of the median profile of closed-loop runs (one per seed) to the target."""
+    trajectories = protocol.simulate_analysed(params, policy, seeds, seconds)
+    fell = sum(t.terminated for t in trajectories)
+    if fell:
+        return Evaluation(FALL_PENALTY + fell / len(seeds), {}, fell, {})
+    model = protocol.median_profile(trajectories)
+    d = dist.distance(model, target, weights)
+    return Evaluation(d.total, d.terms, 0, model.values)
+
+
+def simulated_target(params, policy, *, seeds, seconds: float = 60.0, name: str = "simulated person") -> dist.Target:
+    """A stand-in person: the model itself, recorded like the model (the known-answer test)."""
+    trajectories = protocol.simulate_analysed(params, policy, seeds, seconds)
+    if any(t.terminated for t in trajectories):
+        raise ValueError("the stand-in person fell")
+    return dist.Target(name, protocol.median_profile(trajectories),
+                       tuple(f"seed {s}" for s in seeds), ())
+
+
+@dataclass(frozen=True)
+class FitResult:
+    best: dict[str, float]  # the free parameters' fitted values
+    evaluation: Evaluation
+    config: dict  # base config with best in place
+    history: list[dict]  # one row per candidate
+    evaluations: int
+    generations: int
+    seconds: float  # wall clock
+    stop: dict  # why CMA-ES stopped
+    best_tag: str  # the best candidate's name (learned: its run directory under Problem.work_dir)
+
+
+def minimise(problem: Problem, *, x0: dict[str, float] | None = None, sigma0: float = 0.25, popsize: int | None = None,
+             max_evals: int = 1500, seed: int = 0, tolfun: float = 1e-3, ray=None, progress=None,
+             on_generation=None) -> FitResult:
+    """CMA-ES over the unit cube of problem.free. x0 (default: the base config's values,
+    clipped into the bounds). With `ray`, each generation is evaluated in parallel tasks;
+    on_generation(history) is called after each (to keep a partial history on disk)."""
+    import cma
+
+    start_values = _base_values(problem) if x0 is None else {**_base_values(problem), **x0}
+    u0 = [p.to_unit(start_values[p.name]) for p in problem.free]
+    opts = {"bounds": [0.0, 1.0], "seed": seed + 1, "maxfevals": max_evals, "verbose": -9, "tolfun": tolfun,
+            "tolx": 1e-4}
+    if popsize:
+        opts["popsize"] = popsize
+    es = cma.CMAEvolutionStrategy(u0, sigma0, opts)
+    evaluate = _parallel_evaluator(problem, ray)
+    history: list[dict] = []
+    best: tuple[float, list[float], Evaluation, str] | None = None
+    t0 = time.perf_counter()
+    generation = 0
+    while not es.stop():
+        xs = es.ask()
+        tags = [f"g{generation:03d}-c{i:02d}" for i in range(len(xs))]
+        evals = evaluate(xs, tags)
+        es.tell(xs, [e.distance for e in evals])
+        for x, e, tag in zip(xs, evals, tags):
+            history.append({"generation": generation, "candidate": tag, **problem.values(x), "distance": e.distance,
+                            "fell": e.fell, **{f"term_{k}": v for k, v in e.terms.items()}})
+            if best is None or e.distance < best[0]:
+                best = (e.distance, list(x), e, tag)
+        generation += 1
+        if progress:
+            progress(generation, es.countevals, best[0], time.perf_counter() - t0, max_evals)
+        if on_generation:
+            on_generation(history)
+    values = problem.values(best[1])
+    return FitResult(values, best[2], problem.config(values), history, es.countevals, generation,
+                     time.perf_counter() - t0, dict(es.stop()), best[3])
+
+
+def _base_values(problem: Problem) -> dict[str, float]:
+    cfg = problem.base_config
+    params = params_from_dict(cfg.get("env", {}))
+    out = {}
+    for p in problem.free:
+        if p.name in GAINS:
+            out[p.name] = cfg.get("train", {}).get(f"reference_{p.name}",
+                                                   dict(zip(GAINS, (*PD_REFERENCE_GAINS, 0.0)))[p.name])
+        elif "." in p.name:
+            section, key = p.name.split(".", 1)
+            out[p.name] = cfg.get(section, {}).get(key, math.sqrt(p.low * p.high) if p.log else (p.low + p.high) / 2)
+        else:
+            out[p.name] = getattr(params, p.name)
+        if p.log and out[p.name] <= 0:
+            out[p.name] = p.low
+    return out
+
+
+def _parallel_evaluator(problem: Problem, ray):
+    if ray is None:
+        return lambda xs, tags: [problem.evaluate(x, t) for x, t in zip(xs, tags)]
+    ref = ray.put(problem)
+    workers = max(1, int(ray.cluster_resources().get("CPU", 1)))
+
+    @ray.remote(num_cpus=1, max_retries=3)
+    def chunk(problem, xs, tags):
+        return [problem.evaluate(x, t) for x, t in zip(xs, tags)]
+
+    def evaluate(xs, tags):
+        # classical: one task per worker, a few ms each; learned: one training per task.
+        n = len(xs) if problem.controller == "learned" and not problem.context_policy else min(workers, len(xs))
+        parts = np.array_split(np.arange(len(xs)), n)
+        futures = [chunk.remote(ref, [xs[i] for i in idx], [tags[i] for i in idx]) for idx in parts if idx.size]
+        return [e for part in ray.get(futures) for e in part]
+
+    return evaluate
+
+
+# --- command line -------------------------------------------------------------------------
+
+def validate_context_free(free, run) -> None:
+    """A context policy's fit: every free parameter is a context field of the policy, inside its range."""
+    ranges = run.ranges()
+    for p in free:
+        if p.name not in ranges:
+            raise ValueError(f"--free {p.name}: not a context field of the policy {run.path} "
+                             f"(its fields: {', '.join(ranges)})")
+        low, high, _ = ranges[p.name]
+        if p.low < low or p.high > high:
+            raise ValueError(f"--free {p.name}={p.low:g}:{p.high:g}: outside the policy's context range "
+                             f"[{low:g}, {high:g}] ({run.path})")
+
+
+def context_free(run) -> tuple[FreeParameter, ...]:
+    """A context policy's default free parameters: the policy's context fields over their ranges."""
+    return tuple(FreeParameter(name, low, high, log) for name, (low, high, log) in run.ranges().items())
+
+
+def validate_free(free, controller: str) -> None:
+    names = set(param_names())
+    seen = set()
+    for p in free:
+        if p.name in seen:
+            raise ValueError(f"--free {p.name}: given twice")
+        seen.add(p.name)
+        if p.name in GAINS:
+            if controller != "classical":
+                raise ValueError(f"--free {p.name}: gains are free parameters of the classical controller only")
+        elif "." in p.name:
+            if controller != "learned":
+                raise ValueError(f"--free {p.name}: trainer keys are free parameters of the learned controller only")
+        elif p.name not in names:
+            from ..model.params import _unknown
+            raise _unknown(p.name, names, "free parameter")
+
+
+def _condition_label(t: dist.Target, targets: list[dist.Target]) -> str:
+    """The vision ("closed") where that tells the targets apart, else the whole spec-like name."""
+    if len({x.vision for x in targets}) == len(targets):
+        return t.vision.lower()
+    return t.name.replace(" ", "_").replace(",", "")
+
+
+def write_outputs(out: pathlib.Path, problem: Problem, target: dist.Target, result: FitResult, meta: dict,
+                  trials=(), also: tuple[dist.Target, ...] | list = ()) -> None:
+    from .fit_report import write_report
+
+    out.mkdir(parents=True, exist_ok=True)
+    trainer.write_atomically(out / "best_config.json", json.dumps(result.config, indent=2) + "\n")
+    write_history(out / "history.csv", result.history)
+    summary = {**meta, "target": {"name": target.name, "trials": list(target.trials), "subjects": list(target.subjects),
+                                  "values": target.profile.values},
+               "best": result.best, "distance": result.evaluation.distance, "terms": result.evaluation.terms,
+               "model_values": result.evaluation.values, "evaluations": result.evaluations,
+               "generations": result.generations, "seconds": round(result.seconds, 2),
+               "stop": {k: (v if isinstance(v, (int, float, str)) else str(v)) for k, v in result.stop.items()},
+               "free": [dataclasses.asdict(p) for p in problem.free],
+               "also": [{"name": t.name, "label": c.name, "env": c.env, "trials": list(t.trials),
+                         "subjects": list(t.subjects), "values": t.profile.values}
+                        for c, t in zip(problem.also, also)]}
+    trainer.write_atomically(out / "fit.json", json.dumps(summary, indent=2) + "\n")
+    write_report(out, problem, target, result, trials=trials)
+
+
+def write_history(path: pathlib.Path, history: list[dict]) -> None:
+    """One CSV row per candidate, replaced atomically."""
+    columns = list(dict.fromkeys(k for row in history for k in row))
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=columns, restval="")
+    writer.writeheader()
+    writer.writerows(history)
+    trainer.write_atomically(path, buf.getvalue())
+
+
+def _load_base(path: str) -> dict:
+    p = pathlib.Path(path)
+    if not p.is_file():
+        raise ValueError(f"--base {path}: no such config file")
+    try:
+        cfg = json.loads(p.read_text())
+    except json.JSONDecodeError as e:
+        raise ValueError(f"--base {path}: not valid JSON ({e})") from None
+    params_from_dict(cfg.get("env", {}))  # fails early, naming the key
+    return cfg
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m pendulum_core fit", description=__doc__.split("\n\n")[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--target", action="append", default=None,
+                    help="subject:N[:Open|Closed] or group:Young|Old[:Open|Closed] (required); repeat it for a "
+                         "joint fit, e.g. eyes open and closed, whose summed distance is minimised with the same "
+                         "parameters (the visual channel's noise added to the default free list)")
+    ap.add_argument("--romberg-weight", type=float, default=1.0,
+                    help="a joint fit of eyes open and closed: weight of w ln(model quotient / data quotient)^2 "
+                         "per measure, the data's quotient being the median over its subjects (0 = off)")
+    ap.add_argument("--controller", choices=("classical", "learned"), default="classical")
+    ap.add_argument("--base", default=None,
+                    help="trainer config to start from (default configs/studies/delayed/delayed.json)")
+    ap.add_argument("--free", action="append", default=None, metavar="NAME=LOW:HIGH[:log]",
+                    help="a free parameter (repeatable); default: the controller's list (see --list-free)")
+    ap.add_argument("--fix", action="append", default=[], metavar="NAME",
+                    help="drop a parameter from the default free list (repeatable)")
+    ap.add_argument("--list-free", action="store_true", help="print the default free parameters and exit")
+    ap.add_argument("--data", default=str(DATA), help="folder with hbedb/")
+    ap.add_argument("--out", default=None, help="output folder (default runs/fits/TARGET-CONTROLLER)")
+    ap.add_argument("--runs", type=int, default=4, help="model runs per candidate (seeds 1..N)")
+    ap.add_argument("--seconds", type=float, default=60.0, help="analysed seconds per run, after 5 s dropped")
+    ap.add_argument("--max-evals", type=int, default=None, help="candidates (default 1500 classical, 48 learned)")
+    ap.add_argument("--popsize", type=int, default=None)
+    ap.add_argument("--sigma0", type=float, default=0.25, help="initial CMA-ES step, in units of each range")
+    ap.add_argument("--seed", type=int, default=0, help="seeds CMA-ES")
+    ap.add_argument("--workers", type=int, default=None, help="local Ray workers (default: every core)")
+    ap.add_argument("--address", default=None, help="Ray cluster address (default: a local Ray)")
+    ap.add_argument("--no-ray", action="store_true", help="evaluate in this process")
+    ap.add_argument("--train", help="build/train (learned controller; default: the repository's)")
+    ap.add_argument("--train-seeds", default="", metavar="S,S,...",
+                    help="learned: train every candidate with each of these train.seed values, score the mean")
+    ap.add_argument("--context-policy", default=None, metavar="RUN_DIR",
+                    help="learned: simulate this context policy at each candidate instead of training "
+                         "(free parameters: its context fields, default all over their ranges; base: its config)")
+    args = ap.parse_args(argv)
+    defaults = CLASSICAL_FREE if args.controller == "classical" else LEARNED_FREE
+    if args.target and len(args.target) > 1:
+        defaults = defaults + VISION_FREE
+    if args.list_free:
+        for p in defaults:
+            print(f"{p.name}={p.low:g}:{p.high:g}{':log' if p.log else ''}")
+        return 0
+    if not args.target:
+        ap.error("the following arguments are required: --target")
+    try:
+        context_run = None
+        if args.context_policy:
+            from ..model.context import load_context_policy
+
+            if args.controller != "learned":
+                raise ValueError("--context-policy: a context policy is a learned controller (--controller learned)")
+            if args.base or args.train_seeds:
+                raise ValueError("--context-policy: the base is the policy's own config, and nothing is trained "
+                                 "(no --base, no --train-seeds)")
+            context_run = load_context_policy(args.context_policy)
+            defaults = context_free(context_run)
+        free = tuple(parse_free(s) for s in args.free) if args.free else defaults
+        unknown_fix = [n for n in args.fix if n not in {p.name for p in free}]
+        if unknown_fix:
+            raise ValueError(f"--fix {unknown_fix}: not free parameters ({[p.name for p in free]})")
+        free = tuple(p for p in free if p.name not in args.fix)
+        validate_free(free, args.controller)
+        if context_run is not None:
+            validate_context_free(free, context_run)
+            base_path = str(context_run.path / "config.json")
+            base = json.loads(json.dumps(context_run.config))  # resolved by the trainer that wrote it
+        else:
+            base_path = args.base or str(CONFIGS / "studies" / "delayed" / "delayed.json")
+            base = _load_base(base_path)
+        train_exe = ""
+        if args.controller == "learned" and context_run is None:
+            train_exe = str(trainer.find_train(args.train))
+            base = trainer.resolve(base_path, train=train_exe)  # every trainer default, so that x0 is the base's
+        targets = [dist.parse_target(spec, args.data) for spec in args.target]
+        target = targets[0]
+        labels = [_condition_label(t, targets) for t in targets]
+        if len(set(labels)) < len(labels):
+            raise ValueError(f"--target {args.target}: the same target twice")
+        # Each target is fitted in its own condition: the model's eyes are closed for an eyes-closed one.
+        base.setdefault("env", {})["eyes_closed"] = target.vision == "Closed"
+        also = tuple(Condition(label, {"eyes_closed": t.vision == "Closed"}, t.profile)
+                     for label, t in zip(labels[1:], targets[1:]))
+        quotients = {}
+        if (len(targets) == 2 and [t.vision for t in targets] == ["Open", "Closed"] and args.romberg_weight > 0 and
+                set(targets[0].subjects) == set(targets[1].subjects)):
+            from ..analysis.romberg import subject_romberg
+            romberg = subject_romberg(args.data, subjects=targets[0].subjects)
+            quotients = romberg.median
+        if args.runs < 1:
+            raise ValueError(f"--runs must be >= 1, got {args.runs}")
+        try:
+            train_seeds = tuple(int(x) for x in args.train_seeds.split(",") if x.strip())
+        except ValueError:
+            raise ValueError(f"--train-seeds {args.train_seeds!r}: expected integers separated by commas") from None
+        if train_seeds and args.controller != "learned":
+            raise ValueError("--train-seeds: only a learned controller is trained")
+    except (ValueError, FileNotFoundError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    out = pathlib.Path(args.out or RUNS / "fits" /
+                       f"{'+'.join(args.target).replace(':', '-').lower()}-{args.controller}")
+    out.mkdir(parents=True, exist_ok=True)
+    problem = Problem(args.controller, base, free, target.profile, seeds=tuple(range(1, args.runs + 1)),
+                      seconds=args.seconds, train_exe=train_exe,
+                      work_dir=str((out / "candidates").resolve()), train_seeds=train_seeds, also=also,
+                      quotients=quotients, quotient_weight=args.romberg_weight,
+                      context_policy=str(context_run.path.resolve()) if context_run else "")
+    max_evals = args.max_evals or (1500 if args.controller == "classical" or context_run else 48)
+    log = lambda msg: print(f"[fit] {msg}", file=sys.stderr, flush=True)  # noqa: E731
+    log(f"target: {' + '.join(f'{t.name} ({len(t.trials)} trials)' for t in targets)}; {args.controller} controller"
+        f"{' (context policy ' + str(context_run.path) + ')' if context_run else ''}; "
+        f"{len(free)} free parameters: {', '.join(p.name for p in free)}")
+    ray = None
+    if not args.no_ray:
+        from . import cluster
+        ray = cluster.start(args.address, args.workers)
+        log(cluster.describe(ray))
+
+    last = [-1e9]
+
+    def progress(generation, evals, best, elapsed, budget):
+        if elapsed - last[0] < 2.0 and evals < budget:  # a line every 2 s at most
+            return
+        last[0] = elapsed
+        left = elapsed / evals * max(0, budget - evals)
+        log(f"generation {generation}: {evals}/{budget} candidates, best distance {best:.4f}, "
+            f"{elapsed:.1f} s, at most ~{left:.0f} s left")
+
+    result = minimise(problem, sigma0=args.sigma0, popsize=args.popsize, max_evals=max_evals, seed=args.seed,
+                      ray=ray, progress=progress, on_generation=lambda h: write_history(out / "history.csv", h))
+    meta = {"controller": args.controller, "base": base_path, "runs": args.runs, "seconds_per_run": args.seconds,
+            "cma_seed": args.seed, "context_policy": problem.context_policy or None, "command": " ".join(["python -m pendulum_core fit", *(argv or sys.argv[1:])])}
+    trials = [t for t in dist.all_trials(args.data) if t.name in target.trials]
+    write_outputs(out, problem, target, result, meta, trials, also=targets[1:])
+    log(f"best distance {result.evaluation.distance:.4f} after {result.evaluations} candidates in "
+        f"{result.seconds:.1f} s; wrote {out}/best_config.json, history.csv, convergence.png, report.html")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,88 @@
+"""The report of a fit: the fitted model against the person, with the report's figures.
+Called by fit.write_outputs; writes convergence.png, psd.png, traces.png, report.md, report.html."""
+
+from __future__ import annotations
+
+import pathlib
+
+import numpy as np
+
+from ..analysis import distance as dist
+from ..analysis import plots
+from ..analysis.reference import MEASURES as MEASURE_LABELS
+from ..analysis.markdown import fmt, markdown_to_html, md_text
+from .runs import reference_controller
+from ..model.simulation import simulate
+from . import protocol
+
+
+def _policy(problem, result):
+    from ..model.params import params_from_dict
+
+    params = params_from_dict(result.config.get("env", {}))
+    if problem.controller == "classical":
+        return params, reference_controller(result.config, params)
+    if problem.context_policy:  # the context policy at the fitted values
+        return params, problem.context_run().at(params)
+    from .._core import load_mlp
+    # the best candidate's first training (one per training seed)
+    return params, load_mlp(str(pathlib.Path(problem.work_dir) / problem.run_tags(result.best_tag)[0] /
+                                "actor_last.txt"))
+
+
+def write_report(out: pathlib.Path, problem, target: dist.Target, result, *, trials=()) -> None:
+    """trials: the target's recordings (data.CopTrial), for the trace and the single-trial PSDs."""
+    params, policy = _policy(problem, result)
+    runs = protocol.simulate_analysed(params, policy, problem.seeds, problem.seconds)
+    standing = [r for r in runs if not r.terminated]
+    model = protocol.median_profile(standing) if standing else None
+
+    bounds = {p.name: (p.low, p.high, p.log) for p in problem.free}
+    fig = plots.fit_convergence(result.history, [p.name for p in problem.free], bounds)
+    fig.savefig(out / "convergence.png", dpi=110)
+    figures = ["convergence.png"]
+    if model is not None:
+        trial_psds = [dist.trial_profile(t).psd_mm2_hz for t in trials]
+        plots.psd_against_target(model.f_hz, model.psd_mm2_hz, target.profile.f_hz, target.profile.psd_mm2_hz,
+                                 target_label=target.name, trial_psds=trial_psds).savefig(out / "psd.png", dpi=110)
+        first = trials[0] if trials else None
+        plots.sway_traces(standing[0], t_skip_s=protocol.T_SKIP_S, human_cop_mm=None if first is None else first.ap_mm,
+                          human_label="" if first is None else f"HBEDB {first.name}, {target.name}"
+                          ).savefig(out / "traces.png", dpi=110)
+        figures += ["psd.png", "traces.png"]
+
+    lines = [f"# Fit: {md_text(target.name)}, {problem.controller} controller", ""]
+    names = ", ".join(target.trials) if len(target.trials) <= 6 else \
+        f"{', '.join(target.trials[:3])}, ... {target.trials[-1]}; subjects {', '.join(map(str, target.subjects))}"
+    lines.append(f"Target: {md_text(target.name)}, the median of {len(target.trials)} trial(s) "
+                 f"({md_text(names)}). Model: the median of {len(problem.seeds)} runs of "
+                 f"{problem.seconds:g} s after {protocol.T_SKIP_S:g} s dropped, COP low-passed at "
+                 f"{protocol.LOWPASS_HZ:g} Hz like the recordings.")
+    lines.append("")
+    lines.append(f"CMA-ES: {result.evaluations} candidates in {result.generations} generations, "
+                 f"{result.seconds:.1f} s; stopped by {md_text(', '.join(result.stop))}. "
+                 f"Distance reached: **{result.evaluation.distance:.4f}**.")
+    lines += ["", "## Measures", "", "| measure | model | person | ln(model/person) | term |", "|---|---|---|---|---|"]
+    for m in dist.MEASURES:
+        label, unit = MEASURE_LABELS[m][:2]
+        mv = model.values[m] if model else float("nan")
+        tv = target.profile.values[m]
+        lines.append(f"| {label} ({unit}) | {fmt(mv)} | {fmt(tv)} | {np.log(mv / tv):+.3f} | "
+                     f"{result.evaluation.terms.get(m, float('nan')):.4f} |")
+    lines.append(f"| log-PSD, {dist.PSD_BAND_HZ[0]:g}-{dist.PSD_BAND_HZ[1]:g} Hz | | | | "
+                 f"{result.evaluation.terms.get('psd', float('nan')):.4f} |")
+    fell = len(runs) - len(standing)
+    if fell:
+        lines += ["", f"{fell} of {len(runs)} runs of the fitted model fell."]
+    lines += ["", "## Fitted parameters", "", "| parameter | value | range | scale |", "|---|---|---|---|"]
+    for p in problem.free:
+        v = result.best[p.name]
+        edge = " (at a bound)" if min(abs(p.to_unit(v)), abs(1 - p.to_unit(v))) < 0.01 else ""
+        lines.append(f"| {md_text(p.name)} | {fmt(v)}{edge} | {fmt(p.low)}-{fmt(p.high)} | "
+                     f"{'log' if p.log else 'linear'} |")
+    lines += ["", "The best config is `best_config.json`; every candidate is in `history.csv`.", ""]
+    for f in figures:
+        lines += [f"![{f}]({f})", ""]
+    text = "\n".join(lines)
+    (out / "report.md").write_text(text)
+    (out / "report.html").write_text(markdown_to_html(text, out, title=f"Fit: {target.name}"))

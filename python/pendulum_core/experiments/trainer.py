@@ -1,0 +1,117 @@
+"""The one launcher of build/train: find the executable, resolve a config the way the trainer
+does (--dump-config), train a run, and write files atomically. Sweeps, fits, studies, benchmarks
+and the golden recording all train through here."""
+
+from __future__ import annotations
+
+import json
+import os
+import pathlib
+import subprocess
+import time
+from dataclasses import dataclass
+
+from ..paths import BUILD
+
+DIVERGED = 3  # build/train's exit status for a non-finite loss or action
+CONFIG_ERROR = 2  # ... for a bad config or command line, before anything is written
+
+
+class TrainerError(ValueError):
+    """The trainer refused a config or command line; the message is its one line."""
+
+
+class TrainerKilled(RuntimeError):
+    """The trainer died of a signal (or was interrupted): worth retrying."""
+
+
+class TrainerFailed(RuntimeError):
+    """The trainer exited with an error: retrying would fail the same way."""
+
+
+def find_train(path=None) -> pathlib.Path:
+    """build/train: PATH if given, else the repository's build/train, else ./build/train."""
+    candidates = [pathlib.Path(path)] if path is not None else [BUILD / "train", pathlib.Path("build/train")]
+    for c in candidates:
+        if c.is_file() and os.access(c, os.X_OK):
+            return c.resolve()
+    raise TrainerError(f"the trainer is not at {candidates[0]}: build it (tools/setup.sh) or pass --train PATH")
+
+
+def config_args(config, overrides: dict | None = None) -> list[str]:
+    """build/train's arguments for a config file and dotted-key overrides (--set KEY=JSON)."""
+    args = ["--config", str(config)]
+    for key, value in (overrides or {}).items():
+        args += ["--set", f"{key}={json.dumps(value)}"]
+    return args
+
+
+def _last_line(stderr: str, returncode: int) -> str:
+    lines = [ln for ln in stderr.splitlines() if ln.strip()]
+    return lines[-1] if lines else f"exit status {returncode}"
+
+
+def resolve(config, overrides: dict | None = None, *, train=None) -> dict:
+    """The config as build/train resolves it (preset and recipe applied, defaults filled in). A
+    bad key or value raises TrainerError with the trainer's own one-line message."""
+    exe = find_train(train)
+    r = subprocess.run([str(exe), *config_args(config, overrides), "--dump-config"], capture_output=True, text=True)
+    if r.returncode != 0:
+        raise TrainerError(_last_line(r.stderr, r.returncode).removeprefix("error: "))
+    return json.loads(r.stdout)
+
+
+@dataclass(frozen=True)
+class TrainResult:
+    run_dir: pathlib.Path
+    status: str  # "ok", or "diverged" (a non-finite loss or action: a result, not an error)
+    message: str  # the trainer's last line on stderr
+    wall_s: float  # the launch's wall clock, s
+
+
+def write_config(config: dict, path: pathlib.Path) -> pathlib.Path:
+    """A config dict as a file the trainer can read."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    write_atomically(path, json.dumps(config, indent=2) + "\n")
+    return path
+
+
+def train(config, run_dir, *, overrides: dict | None = None, train=None, overwrite: bool = False,
+          progress: bool = False, pass_fds: tuple[int, ...] = (), extra_args: tuple[str, ...] = ()) -> TrainResult:
+    """Train CONFIG (a file, or a dict written beside RUN_DIR as RUN_DIR.json) into RUN_DIR.
+    Raises TrainerKilled when the trainer dies of a signal, TrainerError when it refuses the
+    config, TrainerFailed on any other error; a run that diverged (exit 3) is a result."""
+    exe = find_train(train)
+    run_path = pathlib.Path(run_dir)
+    if isinstance(config, dict):
+        config = write_config(config, run_path.with_name(run_path.name + ".json"))
+    cmd = [str(exe), *config_args(config, overrides), "--run-dir", str(run_path), *extra_args]
+    if not progress:
+        cmd += ["--set", "output.progress=false"]
+    if overwrite:
+        cmd.append("--overwrite")
+    t0 = time.perf_counter()
+    r = subprocess.run(cmd, capture_output=True, text=True, pass_fds=pass_fds)
+    wall = time.perf_counter() - t0
+    last = _last_line(r.stderr, r.returncode)
+    if r.returncode < 0 or r.returncode in (130, 137, 143):
+        raise TrainerKilled(f"the trainer of {run_path.name} was stopped ({last})")
+    if r.returncode == DIVERGED:
+        return TrainResult(run_path, "diverged", last, wall)
+    if r.returncode == CONFIG_ERROR:
+        raise TrainerError(last.removeprefix("error: "))
+    if r.returncode != 0:
+        raise TrainerFailed(f"the trainer of {run_path.name} failed with exit status {r.returncode}: {last}")
+    return TrainResult(run_path, "ok", last, wall)
+
+
+def write_atomically(path, data: str | bytes) -> None:
+    """Write to PATH.tmp, flush it to disk, then rename over PATH: a reader sees the old file or the
+    whole new one, never a part (the trainer's atomic_file does the same)."""
+    path = pathlib.Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "wb") as f:
+        f.write(data.encode() if isinstance(data, str) else data)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)

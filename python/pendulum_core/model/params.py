@@ -1,0 +1,107 @@
+"""Model parameters by name: the field list comes from the C++ core (Params), so the JSON
+configs, the bindings and keyword arguments all use the same names. Named presets are JSON
+files (configs/presets/NAME.json), read by the trainer and by make_params(preset=NAME)."""
+
+from __future__ import annotations
+
+import difflib
+import json
+import os
+import pathlib
+from typing import Any, Mapping
+
+from .. import _core
+from ..paths import CONFIGS
+
+_FIELDS: dict[str, str] = dict(_core.param_fields())
+
+
+def param_names() -> list[str]:
+    """Every Params field, in declaration order."""
+    return list(_FIELDS)
+
+
+def _unknown(key: str, known, what: str = "model parameter") -> ValueError:
+    close = difflib.get_close_matches(key, known, n=1)
+    hint = f"; did you mean '{close[0]}'?" if close else ""
+    return ValueError(f"unknown {what} '{key}'{hint}")
+
+
+def preset_dirs() -> list[pathlib.Path]:
+    """Where presets are looked for: $PENDULUM_PRESETS, the installed package's presets/, then
+    the source tree's configs/presets (an editable install)."""
+    dirs = [pathlib.Path(d) for d in os.environ.get("PENDULUM_PRESETS", "").split(os.pathsep) if d]
+    dirs += [pathlib.Path(__file__).resolve().parents[1] / "presets", CONFIGS / "presets"]
+    return [d for d in dirs if d.is_dir()]
+
+
+def preset_names() -> list[str]:
+    """Every preset found, sorted."""
+    return sorted({p.stem for d in preset_dirs() for p in d.glob("*.json")})
+
+
+def load_preset(name: str) -> dict[str, Any]:
+    """The env values of preset NAME ({"description": ..., "env": {...}} in NAME.json)."""
+    for d in preset_dirs():
+        path = d / f"{name}.json"
+        if path.is_file():
+            break
+    else:
+        raise _unknown(name, preset_names(), "preset") if preset_names() else ValueError(
+            f"unknown preset '{name}': no preset folder found (set PENDULUM_PRESETS)")
+    try:
+        data = json.loads(path.read_text())
+    except json.JSONDecodeError as e:
+        raise ValueError(f"preset {path}: not valid JSON ({e})") from None
+    if not isinstance(data, dict) or not isinstance(data.get("env"), dict):
+        raise ValueError(f"preset {path}: must be an object with an 'env' object")
+    extra = set(data) - {"description", "env"}
+    if extra:
+        raise ValueError(f"preset {path}: unknown key(s) {sorted(extra)} (known: description, env)")
+    for key in data["env"]:
+        if key not in _FIELDS:
+            raise ValueError(f"preset {path}: {_unknown(key, _FIELDS)}")
+    return dict(data["env"])
+
+
+def params_from_dict(values: Mapping[str, Any], base: _core.Params | None = None) -> _core.Params:
+    """A validated Params from `base` (default: the spec's defaults) with `values` applied; a
+    "preset" key applies that preset first, then the other values.
+
+    Raises ValueError naming an unknown key (with the nearest valid name) or an invalid value."""
+    p = _core.Params() if base is None else base.__copy__()
+    values = dict(values)
+    preset = values.pop("preset", None)
+    if preset is not None:
+        values = {**load_preset(str(preset)), **values}
+    for key, value in values.items():
+        if key not in _FIELDS:
+            raise _unknown(key, _FIELDS)
+        current = getattr(p, key)
+        if isinstance(current, bool):
+            if not isinstance(value, (bool, int)) or value not in (0, 1):
+                raise ValueError(f"model parameter '{key}' must be a boolean, got {value!r}")
+            value = bool(value)
+        elif isinstance(current, int):
+            if isinstance(value, bool) or not float(value).is_integer():
+                raise ValueError(f"model parameter '{key}' must be an integer, got {value!r}")
+            value = int(value)
+        else:
+            try:
+                value = float(value)
+            except (TypeError, ValueError):
+                raise ValueError(f"model parameter '{key}' must be a number, got {value!r}") from None
+        setattr(p, key, value)
+    p.validate()
+    return p
+
+
+def make_params(preset: str | None = None, **values: Any) -> _core.Params:
+    """Params from a preset (optional) and keyword values, validated:
+    make_params(filter_factor=0.35), make_params(preset="delayed", sensory_delay=0.12)."""
+    return params_from_dict({**({"preset": preset} if preset is not None else {}), **values})
+
+
+def params_to_dict(p: _core.Params) -> dict[str, Any]:
+    """Every field of `p` by name."""
+    return {name: getattr(p, name) for name in _FIELDS}

@@ -1,0 +1,294 @@
+"""Parkinson's disease: how the sway of the classical and the learned controller changes from
+the healthy default to the Parkinson's presets, measure by measure, against the published
+directions of change; and the one participant with Parkinson's disease in the population table
+beside the older healthy group.
+
+The learned controllers are the seed sweeps' (configs/studies/default/sweeps/default_seeds.json and
+configs/studies/parkinson/sweeps/parkinson{,_tremor}_seeds.json; run them first with
+python -m pendulum_core sweep FILE); a configuration whose sweep is missing is reported for the
+classical controller only.
+
+Usage: python -m pendulum_core study parkinson [--out runs/studies/parkinson]
+Writes OUT/report.md, OUT/parkinson.json, OUT/ratios.png and OUT/spectra.png."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import pathlib
+import sys
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..analysis import plots, sway
+from ..analysis.data import HbedbTable, load_hbedb_metadata
+from ..analysis.reference import MEASURES
+from ..experiments import protocol
+from ..experiments.runs import load_run, reference_controller
+from ..experiments.sweep import done_point_dirs
+from ..model.params import params_from_dict
+from ..paths import CONFIGS, DATA, RUNS, study_config
+
+
+TREMOR_BAND_HZ: tuple[float, float] = (4.0, 6.0)  # parkinsonian rest tremor (Jankovic 2008)
+# The table's three values, with the unit each is reported in here.
+TABLE_MEASURES: dict[str, tuple[str, float, str]] = {  # name -> (table column, factor to the unit, unit)
+    "area_mm2": ("cop_area_cm2", 100.0, "mm^2"),
+    "velocity_mm_s": ("cop_velocity_cm_s", 10.0, "mm/s"),
+    "mean_frequency_hz": ("cop_mean_frequency_hz", 1.0, "Hz"),
+}
+
+
+LOW_BAND_HZ: tuple[float, float] = (0.0, 0.5)  # where early PD has more COP power (PUBLISHED)
+
+
+def band_power(spectrum: sway.Spectrum, band_hz: tuple[float, float]) -> float:
+    """Power of a Welch PSD in `band_hz` (bins inside, trapezoid rule), mm^2."""
+    f, p = spectrum.f_hz, spectrum.psd_mm2_hz
+    inside = (f >= band_hz[0]) & (f <= band_hz[1])
+    return float(np.trapezoid(p[inside], f[inside]))
+
+
+def band_measures(x_mm, fs: float) -> dict[str, float]:
+    """The report's extra measures of a preprocessed AP COP (mm): absolute power at 0-0.5 Hz, and
+    the share of the 0-F_MAX power in the tremor band."""
+    spectrum = sway.welch_psd(x_mm, fs)
+    return {"ap_power_0_0.5hz_mm2": band_power(spectrum, LOW_BAND_HZ),
+            "ap_tremor_band_fraction": band_power(spectrum, TREMOR_BAND_HZ) /
+            band_power(spectrum, (0.0, sway.F_MAX_HZ))}
+
+
+@dataclass(frozen=True)
+class Finding:
+    """A published direction of change of a sway measure in Parkinson's disease."""
+
+    measure: str  # a key of the report's measures
+    direction: int  # +1 higher in PD, -1 lower
+    against: str  # "healthy" (PD against controls) or "parkinson" (tremor-dominant against the others)
+    source: str
+    note: str = ""
+
+
+# Quiet stance, eyes open, firm surface unless noted. The literature is not unanimous: both
+# directions of velocity are listed where both were found.
+PUBLISHED: tuple[Finding, ...] = (
+    Finding("ap_rms_mm", +1, "healthy", "Maurer, Mergner & Peterka 2004, Exp Brain Res",
+            "abnormally large spontaneous sway"),
+    Finding("ap_mean_velocity_mm_s", +1, "healthy", "Maurer, Mergner & Peterka 2004, Exp Brain Res",
+            "abnormally fast sway"),
+    Finding("ap_mean_velocity_mm_s", -1, "healthy", "J NeuroEng Rehabil 2019, doi:10.1186/s12984-019-0574-0",
+            "slower COP velocity on a rigid surface, attributed to axial rigidity"),
+    Finding("mean_frequency_hz", +1, "healthy", "Maurer, Mergner & Peterka 2004, Exp Brain Res",
+            "a tendency to oscillate at about 1 Hz"),
+    Finding("ap_power_0_0.5hz_mm2", +1, "healthy", "PLOS ONE 2021, doi:10.1371/journal.pone.0245353",
+            "more COP power at 0-0.5 Hz in early PD (Hoehn & Yahr II) than in controls"),
+    Finding("ap_tremor_band_fraction", +1, "parkinson", "Rezvanian et al. 2018, Sensors 18:1102",
+            "tremor-dominant patients have more COP power at 3-7 Hz than postural-instability-dominant ones"),
+)
+
+
+@dataclass(frozen=True)
+class ParticipantSummary:
+    """One participant's per-condition medians beside a group's per-subject percentiles."""
+
+    subject: int
+    illness: str
+    conditions: tuple[tuple[str, str], ...]  # (vision, surface)
+    person: dict[tuple[str, str], dict[str, float]]  # condition -> measure -> median over their trials
+    n_trials: dict[tuple[str, str], int]
+    group: dict[tuple[str, str], dict[str, tuple[float, float, float]]]  # condition -> measure -> (p5, p50, p95)
+    n_group: dict[tuple[str, str], int]  # subjects in the group per condition
+
+
+def _per_subject_medians(table: HbedbTable, mask: np.ndarray, column: str, factor: float) -> dict[int, float]:
+    values = getattr(table, column) * factor
+    return {int(s): float(np.nanmedian(values[mask & (table.subject == s)])) for s in np.unique(table.subject[mask])}
+
+
+def participant_summary(table: HbedbTable, subject: int, *, group_age: str = "Old",
+                        exclude_illness: str = "Parkinson") -> ParticipantSummary:
+    """`subject`'s medians per condition, beside the `group_age` subjects whose self-reported
+    illness does not mention `exclude_illness` (5th, 50th, 95th percentile of their medians)."""
+    mine = table.subject == subject
+    if not mine.any():
+        raise ValueError(f"{table.path}: no trials of subject {subject}")
+    illness = str(table.illness[mine][0])
+    healthy = (table.age_group == group_age) & np.array([exclude_illness.lower() not in str(x).lower()
+                                                         for x in table.illness])
+    conditions = tuple(sorted({(str(v), str(s)) for v, s in zip(table.vision[mine], table.surface[mine])}))
+    person, n_trials, group, n_group = {}, {}, {}, {}
+    for vision, surface in conditions:
+        cond = (table.vision == vision) & (table.surface == surface)
+        n_trials[(vision, surface)] = int((mine & cond).sum())
+        person[(vision, surface)], group[(vision, surface)] = {}, {}
+        for name, (column, factor, _) in TABLE_MEASURES.items():
+            person[(vision, surface)][name] = _per_subject_medians(table, mine & cond, column, factor)[subject]
+            medians = list(_per_subject_medians(table, healthy & cond, column, factor).values())
+            group[(vision, surface)][name] = tuple(float(np.percentile(medians, q)) for q in (5, 50, 95))
+            n_group[(vision, surface)] = len(medians)
+    return ParticipantSummary(subject, illness, conditions, person, n_trials, group, n_group)
+
+
+def parkinson_subjects(table: HbedbTable) -> list[int]:
+    """Subjects whose self-reported illness mentions Parkinson's disease."""
+    return sorted({int(s) for s, ill in zip(table.subject, table.illness) if "parkinson" in str(ill).lower()})
+
+
+CONDITIONS = {"healthy": "default", "parkinson": "parkinson", "parkinson + tremor": "parkinson_tremor"}
+REPORT_MEASURES = ("ap_rms_mm", "ap_mean_velocity_mm_s", "ap_f50_hz", "ap_f95_hz", "mean_frequency_hz",
+                   "ap_power_0_0.5hz_mm2", "ap_tremor_band_fraction")
+LABELS = {**{k: f"{v[0]} ({v[1]})" for k, v in MEASURES.items()},
+          "mean_frequency_hz": "AP mean frequency, dataset's way (Hz)",
+          "ap_power_0_0.5hz_mm2": "AP power 0-0.5 Hz (mm^2)", "ap_tremor_band_fraction": "AP power share at 4-6 Hz"}
+RUNS_PER_CONDITION = 10
+
+def _config_path(name: str) -> pathlib.Path:
+    """The trainer config of a condition: the fitted default, or a Parkinson's study config."""
+    return CONFIGS / "default.json" if name == "default" else study_config("parkinson", f"{name}.json")
+
+
+def measure(trajectories) -> dict[str, float] | None:
+    """The report's measures (mean over the runs that stood), or None when every run fell."""
+    standing = [t for t in trajectories if not t.terminated]
+    if not standing:
+        return None
+    values = dict(model_sway(standing).values)
+    extra = [band_measures(protocol.cop_mm(t), t.fs) for t in standing]
+    values.update({k: float(np.mean([e[k] for e in extra])) for k in extra[0]})
+    return values
+
+
+def classical(config: dict, spec: protocol.Protocol):
+    params = params_from_dict(config["env"])
+    policy = reference_controller(config, params)
+    runs = protocol.simulate_runs(params, policy, spec)
+    return measure(runs), runs
+
+
+def learned(sweep_dir: pathlib.Path, spec: protocol.Protocol):
+    """Per trained seed, the measures of its final actor (None for a seed that fell)."""
+    per_seed = {}
+    for point in done_point_dirs(sweep_dir):
+        run = load_run(point)
+        runs = protocol.simulate_runs(run.params, run.actor, spec)
+        per_seed[int(run.config["train"]["seed"])] = measure(runs)
+    return per_seed
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m pendulum_core study parkinson", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--data", default=str(DATA))
+    ap.add_argument("--sweeps", default=str(RUNS / "sweeps"))
+    ap.add_argument("--out", default=str(RUNS / "studies" / "parkinson"))
+    ap.add_argument("--seconds", type=float, default=60.0)
+    args = ap.parse_args(argv)
+    spec = protocol.Protocol.analysing(args.seconds, runs=RUNS_PER_CONDITION)
+    log = lambda msg: print(f"[parkinson] {msg}", file=sys.stderr, flush=True)  # noqa: E731
+    results, spectra = {}, {}
+    for label, name in CONDITIONS.items():
+        config = json.loads(_config_path(name).read_text())
+        values, runs = classical(config, spec)
+        if values is None:
+            raise SystemExit(f"error: the classical controller of {_config_path(name)} fell in every run")
+        results[label] = {"classical": values}
+        standing = [t for t in runs if not t.terminated]
+        s = [sway.welch_psd(protocol.cop_mm(t), t.fs) for t in standing]
+        spectra[f"{label}, classical"] = (s[0].f_hz, np.mean([x.psd_mm2_hz for x in s], axis=0))
+        sweep_dir = pathlib.Path(args.sweeps) / f"{name}_seeds"
+        if done_point_dirs(sweep_dir):
+            per_seed = learned(sweep_dir, spec)
+            stood = [v for v in per_seed.values() if v is not None]
+            results[label]["learned_per_seed"] = per_seed
+            results[label]["learned"] = ({k: float(np.median([v[k] for v in stood])) for k in stood[0]}
+                                         if stood else None)
+            log(f"{label}: classical and {len(per_seed)} learned seeds ({len(per_seed) - len(stood)} fell)")
+        else:
+            log(f"{label}: classical only ({sweep_dir} not found)")
+
+    def ratio(label, controller, m):
+        a, b = results[label].get(controller), results["healthy"].get(controller)
+        return a[m] / b[m] if a and b else float("nan")
+
+    controllers = [c for c in ("classical", "learned") if all(results[l].get(c) for l in results)]
+    lines = ["# Parkinson's disease against the healthy default", "",
+             f"Each value: the AP COP of {spec.runs} runs of {args.seconds:g} s (seeds {spec.seeds.start}-"
+             f"{spec.seeds.stop - 1}, first {spec.t_skip_s:g} s dropped, {spec.lowpass_hz:g} Hz low-pass). Learned: the median over the trained seeds "
+             "that stood of each seed's mean. Ratio: to the healthy default with the same controller.", ""]
+    for c in controllers:
+        lines += [f"## {c.capitalize()} controller", "",
+                  "| measure | healthy | parkinson | + tremor | ratio PD | ratio PD + tremor |", "|---|---|---|---|---|---|"]
+        for m in REPORT_MEASURES:
+            v = [results[l][c][m] for l in CONDITIONS]
+            lines.append(f"| {LABELS[m]} | {v[0]:.3g} | {v[1]:.3g} | {v[2]:.3g} | {ratio('parkinson', c, m):.2f} | "
+                         f"{ratio('parkinson + tremor', c, m):.2f} |")
+        lines.append("")
+    fallen = {l: sum(v is None for v in results[l].get("learned_per_seed", {}).values()) for l in results}
+    lines += [f"Learned seeds that fell (of 5): {', '.join(f'{l} {n}' for l, n in fallen.items())}.", ""]
+
+    lines += ["## Published directions of change", "",
+              "| measure | published | source | " + " | ".join(f"{c} reproduces" for c in controllers) + " |",
+              "|---|---|---|" + "---|" * len(controllers)]
+    verdicts = []
+    for f in PUBLISHED:
+        cells = []
+        for c in controllers:
+            if f.against == "healthy":
+                r = [ratio(l, c, f.measure) for l in ("parkinson", "parkinson + tremor")]
+            else:  # tremor-dominant against the other patients
+                r = [results["parkinson + tremor"][c][f.measure] / results["parkinson"][c][f.measure]]
+            ok = [np.sign(x - 1) == f.direction for x in r]
+            cells.append(("yes" if all(ok) else "no" if not any(ok) else "partly") +
+                         " (" + ", ".join(f"{x:.2f}" for x in r) + ")")
+            verdicts.append({"measure": f.measure, "direction": f.direction, "against": f.against,
+                             "source": f.source, "controller": c, "ratios": r, "reproduced": all(ok)})
+        arrow = "higher" if f.direction > 0 else "lower"
+        who = "in PD than controls" if f.against == "healthy" else "with tremor than without"
+        lines.append(f"| {LABELS[f.measure]} | {arrow} {who}: {f.note} | {f.source} | " + " | ".join(cells) + " |")
+    lines += ["", "![ratios](ratios.png)", "", "![spectra](spectra.png)", ""]
+
+    table = load_hbedb_metadata(pathlib.Path(args.data) / "hbedb" / "BDSinfoCOP.txt")
+    pd_subjects = parkinson_subjects(table)
+    summaries = [participant_summary(table, s) for s in pd_subjects]
+    lines += ["## The participant with Parkinson's disease in the population table", "",
+              "BDSinfoCOP.txt holds one participant whose self-reported illness is Parkinson's disease. Only the "
+              "table's own per-trial values exist for them (no raw recording in ../shared/data): this is one "
+              "person, not a norm. Beside them, the older group without Parkinson's disease (health self-reported): "
+              "5th, 50th and 95th percentile of the subjects' medians. The values are two-axis (ellipse area, "
+              "resultant speed, mean frequency of AP and ML); the model is AP only, so only the direction of the "
+              "mean frequency compares.", ""]
+    for s in summaries:
+        lines += [f"Subject {s.subject} ({s.illness}):", "",
+                  "| condition | trials | " + " | ".join(f"{k} ({TABLE_MEASURES[k][2]}): person; group p5-p50-p95"
+                                                         for k in TABLE_MEASURES) + " |",
+                  "|---|---|" + "---|" * len(TABLE_MEASURES)]
+        for cond in s.conditions:
+            cells = [f"{s.person[cond][k]:.3g}; {'-'.join(f'{x:.3g}' for x in s.group[cond][k])}"
+                     for k in TABLE_MEASURES]
+            lines.append(f"| eyes {cond[0].lower()}, {cond[1].lower()} (n = {s.n_group[cond]}) | {s.n_trials[cond]} | "
+                         + " | ".join(cells) + " |")
+        lines.append("")
+
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    plots.measure_ratios({f"{l}, {c}": {LABELS[m].split(" (")[0]: ratio(l, c, m) for m in REPORT_MEASURES}
+                          for c in controllers for l in ("parkinson", "parkinson + tremor")},
+                         title="Parkinson's presets against the healthy default").savefig(out / "ratios.png", dpi=120)
+    plots.spectra(spectra, band_hz=TREMOR_BAND_HZ, title="AP COP, classical controller"
+                  ).savefig(out / "spectra.png", dpi=120)
+    (out / "report.md").write_text("\n".join(lines))
+    (out / "json").write_text(json.dumps({
+        "results": {l: {k: ({str(s): v for s, v in r.items()} if k == "learned_per_seed" else r)
+                        for k, r in d.items()} for l, d in results.items()},
+        "published": verdicts,
+        "participants": [{"subject": s.subject, "illness": s.illness,
+                          "conditions": {f"{v} {f}": {"person": s.person[(v, f)], "group_p5_p50_p95": s.group[(v, f)],
+                                                      "n_group": s.n_group[(v, f)], "n_trials": s.n_trials[(v, f)]}
+                                         for v, f in s.conditions}} for s in summaries]}, indent=2) + "\n")
+    print("\n".join(lines))
+    log(f"wrote {out}/report.md, json, ratios.png, spectra.png")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
