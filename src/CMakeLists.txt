@@ -3,10 +3,15 @@ find_package(nlohmann_json 3 REQUIRED)
 
 # Config parsing and the run directory's plain files have no torch in them: a library of their
 # own, tested without libtorch.
-add_library(trainer_config STATIC config.cpp atomic_file.cpp run_directory.cpp)
+add_library(trainer_config STATIC
+  config/config.cpp config/presets.cpp config/validate.cpp
+  run/atomic_file.cpp run/run_directory.cpp run/run_log.cpp)
 target_include_directories(trainer_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(trainer_config PUBLIC pendulum nlohmann_json::nlohmann_json)
-target_compile_definitions(trainer_config PRIVATE PENDULUM_PRESET_DIR="${PROJECT_SOURCE_DIR}/configs/presets")
+target_compile_features(trainer_config PUBLIC cxx_std_20)
+target_compile_definitions(trainer_config PRIVATE
+  PENDULUM_PRESET_DIR="${PROJECT_SOURCE_DIR}/configs/presets"
+  PENDULUM_RECIPE_DIR="${PROJECT_SOURCE_DIR}/configs/recipes")
 
 # Locate torch/share/cmake without importing torch (a CUDA wheel will not import on a machine
 # without the CUDA libraries, but its CPU library links and runs).
@@ -38,8 +43,9 @@ set(PENDULUM_TORCH_RPATH "${TORCH_PACKAGE_DIR}/lib")
 file(GLOB _nvidia_libs LIST_DIRECTORIES true "${TORCH_PACKAGE_DIR}/../nvidia/*/lib")
 list(APPEND PENDULUM_TORCH_RPATH ${_nvidia_libs})
 
-add_library(trainer_torch STATIC mlp_net.cpp fused_adam.cpp agent.cpp backprop.cpp evaluation.cpp checkpoint.cpp
-            trainer.cpp)
+add_library(trainer_torch STATIC
+  agent/mlp_net.cpp agent/fused_adam.cpp agent/backprop.cpp agent/agent.cpp agent/agent_autograd.cpp agent/agent_hand.cpp
+  run/evaluation.cpp run/checkpoint.cpp run/trainer.cpp)
 target_include_directories(trainer_torch PUBLIC ${TORCH_INCLUDE_DIRS})
 target_link_libraries(trainer_torch PUBLIC trainer_config torch_cpu c10 ${CMAKE_DL_LIBS})
 target_compile_features(trainer_torch PUBLIC cxx_std_20)

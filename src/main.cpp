@@ -8,10 +8,10 @@
 #include <string>
 #include <vector>
 
-#include "atomic_file.hpp"
-#include "config.hpp"
-#include "run_directory.hpp"
-#include "trainer.hpp"
+#include "run/atomic_file.hpp"
+#include "config/config.hpp"
+#include "run/run_directory.hpp"
+#include "run/trainer.hpp"
 
 namespace fs = std::filesystem;
 

@@ -1,7 +1,7 @@
 // The core's Eigen MLP must compute what libtorch computes for the same actor (1e-5).
 #include <sstream>
 
-#include "agent.hpp"
+#include "agent/agent.hpp"
 #include "pendulum/learning/mlp_file.hpp"
 // c10 defines a CHECK macro of its own (an abort-style log check): Catch's must win.
 #undef CHECK

@@ -1,6 +1,6 @@
 // The hand-derived gradients (src/backprop.hpp) against autograd on the same losses.
-#include "agent.hpp"
-#include "backprop.hpp"
+#include "agent/agent.hpp"
+#include "agent/backprop.hpp"
 // c10 defines a CHECK macro of its own (an abort-style log check): Catch's must win.
 #undef CHECK
 #include <catch2/catch.hpp>

@@ -2,8 +2,8 @@
 #include <cmath>
 #include <filesystem>
 
-#include "checkpoint.hpp"
-#include "mlp_net.hpp"
+#include "run/checkpoint.hpp"
+#include "agent/mlp_net.hpp"
 #include "pendulum/model/params.hpp"
 // c10 defines a CHECK macro of its own (an abort-style log check): Catch's must win.
 #undef CHECK

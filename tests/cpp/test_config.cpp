@@ -1,7 +1,7 @@
 // Trainer config: defaults, JSON mirror, and errors that name the key.
 #include <catch2/catch.hpp>
 
-#include "config.hpp"
+#include "config/config.hpp"
 
 using namespace trainer;
 
@@ -48,7 +48,7 @@ TEST_CASE("config errors name the key and suggest near misses", "[config]") {
              Catch::Contains("'train.total_steps' must be an integer"));
   CHECK_THAT(error_of(R"({"train": {"total_steps": 1.5}})"), Catch::Contains("'train.total_steps'"));
   CHECK_THAT(error_of(R"({"agent": {"prioritized": 1}})"), Catch::Contains("'agent.prioritized' must be true or false"));
-  CHECK_THAT(error_of(R"({"agent": {"gamma": 1.0}})"), Catch::Contains("'agent.gamma' must be in [0, 1)"));
+  CHECK_THAT(error_of(R"({"agent": {"gamma": 1.0}})"), Catch::Contains("'agent.gamma' = 1: must be in [0, 1)"));
   CHECK_THAT(error_of(R"({"agent": {"algorithm": "sac"}})"), Catch::Contains("'agent.algorithm'"));
   CHECK_THAT(error_of(R"({"agent": {"actor_hidden": [64, 0]}})"), Catch::Contains("'agent.actor_hidden'"));
   CHECK_THAT(error_of(R"({"env": {"mass": -1}})"), Catch::Contains("'env.mass'"));

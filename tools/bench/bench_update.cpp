@@ -5,8 +5,8 @@
 #include <cstdlib>
 #include <vector>
 
-#include "agent.hpp"
-#include "backprop.hpp"
+#include "agent/agent.hpp"
+#include "agent/backprop.hpp"
 
 using namespace trainer;
 using Clock = std::chrono::steady_clock;

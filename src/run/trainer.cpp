@@ -1,26 +1,26 @@
-#include "trainer.hpp"
+#include "run/trainer.hpp"
 
-#include <sys/resource.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <csignal>
-#include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <span>
 
-#include "agent.hpp"
-#include "atomic_file.hpp"
-#include "checkpoint.hpp"
-#include "evaluation.hpp"
+#include "agent/agent.hpp"
+#include "run/atomic_file.hpp"
+#include "run/checkpoint.hpp"
+#include "run/evaluation.hpp"
+#include "run/exploration.hpp"
+#include "run/replay.hpp"
+#include "run/run_log.hpp"
 #include "pendulum/environment.hpp"
 #include "pendulum/learning/mlp_file.hpp"
 #include "pendulum/learning/n_step.hpp"
-#include "pendulum/learning/prioritized_replay_buffer.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::ordered_json;
@@ -30,67 +30,6 @@ namespace {
 
 volatile std::sig_atomic_t g_interrupted = 0;
 void on_interrupt(int) { g_interrupted = 1; }
-
-double peak_rss_mb() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return u.ru_maxrss / 1024.0;
-}
-
-// JSON-lines file whose length at each checkpoint is recorded, so a resumed run can cut
-// it back to exactly what the checkpoint had seen.
-class LogFile {
- public:
-  void open(const fs::path& path, std::uintmax_t keep_bytes, bool truncate) {
-    if (truncate || !fs::exists(path)) {
-      std::ofstream(path, std::ios::trunc);
-    } else {
-      fs::resize_file(path, keep_bytes);
-    }
-    os_.open(path, std::ios::app);
-    if (!os_) throw std::runtime_error("cannot open log " + path.string());
-  }
-  void write(const ordered_json& j) {
-    os_ << j.dump() << '\n';
-    os_.flush();
-  }
-  std::uintmax_t bytes() { return static_cast<std::uintmax_t>(os_.tellp()); }
-
- private:
-  std::ofstream os_;
-};
-
-double round_sig(double x) {  // log numbers with 10 significant digits
-  if (x == 0.0 || !std::isfinite(x)) return x;
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.10g", x);
-  return std::strtod(buf, nullptr);
-}
-
-std::string format_duration(double s) {
-  char buf[32];
-  if (s < 90) std::snprintf(buf, sizeof buf, "%.0f s", s);
-  else if (s < 5400) std::snprintf(buf, sizeof buf, "%.1f min", s / 60);
-  else std::snprintf(buf, sizeof buf, "%.1f h", s / 3600);
-  return buf;
-}
-
-// Exploration noise in action units: Gaussian, or Ornstein-Uhlenbeck
-// x += theta*(0 - x)*dt + sigma*sqrt(dt)*N(0,1) (Uhlenbeck & Ornstein 1930; as in SB3).
-// One process per action (the ML axis's is state_ml), drawn AP first.
-struct ActionNoise {
-  bool ou;
-  double sigma, theta, dt;
-  double state = 0.0;
-  double state_ml = 0.0;
-  double sample(pendulum::Rng& rng) { return sample(rng, state); }
-  double sample(pendulum::Rng& rng, double& x) {
-    if (!ou) return sigma * rng.normal();
-    x += theta * (-x) * dt + sigma * std::sqrt(dt) * rng.normal();
-    return x;
-  }
-  void reset() { state = 0.0, state_ml = 0.0; }
-};
 
 class Trainer {
  public:
@@ -106,15 +45,11 @@ class Trainer {
         agent_((torch::manual_seed(static_cast<std::uint64_t>(c.train.seed)), c),
                c.env.observation_dim() + context_.size()),
         obs_dim_(agent_.replay_obs_dim()),
-        uniform_(static_cast<std::size_t>(c.agent.prioritized ? 1 : c.agent.buffer_size), obs_dim_,
-                 c.env.action_dim()),
-        per_(static_cast<std::size_t>(c.agent.prioritized ? c.agent.buffer_size : 1), obs_dim_, c.env.action_dim(),
-             c.agent.per_alpha,
-             c.agent.per_eps),
+        replay_(c.agent, obs_dim_, c.env.action_dim()),
         nstep_(c.agent.n_step, c.agent.gamma),
         explore_rng_(static_cast<std::uint64_t>(c.train.seed) * 0x9E3779B97F4A7C15ULL + 1),
         replay_rng_(static_cast<std::uint64_t>(c.train.seed) * 0x9E3779B97F4A7C15ULL + 2),
-        noise_{c.agent.exploration == "ou", c.agent.exploration_sigma, c.agent.ou_theta, c.agent.ou_dt},
+        noise_(c.agent),
         obs_(with_context(env_.observation())) {}
 
   int run() {
@@ -137,21 +72,7 @@ class Trainer {
       const ClassicalGains gains{t.reference_kp,    t.reference_kd,    t.reference_ki,
                                  t.reference_kp_ml, t.reference_kd_ml, t.reference_ki_ml};
       pd_ = evaluate_classical(cfg_.env, gains, t.eval_episodes, t.eval_seconds, t.eval_seed);
-      ordered_json ref{{"type", "reference"},
-                       {"controller", gains.ki == 0.0 ? "pd" : "pid"},
-                       {"kp_over_mgl", gains.kp},
-                       {"kd_over_mgl_s", gains.kd}};
-      if (gains.ki != 0.0) ref["ki_over_mgl_per_s"] = gains.ki;
-      if (cfg_.env.ml_axis) {
-        ref["kp_ml_over_mgl"] = gains.kp_ml;
-        ref["kd_ml_over_mgl_s"] = gains.kd_ml;
-        if (gains.ki_ml != 0.0) ref["ki_ml_over_mgl_per_s"] = gains.ki_ml;
-      }
-      ref.update(ordered_json{{"survival", pd_.survival},
-                       {"mean_cost", round_sig(pd_.mean_cost)},
-                       {"cop_rms_mm", round_sig(pd_.cop_rms_mm)},
-                       {"cop_velocity_mm_s", round_sig(pd_.cop_velocity_mm_s)}});
-      log_.write(ref);
+      log_.write(reference_record(gains, cfg_.env.ml_axis, pd_));
     }
     std::signal(SIGINT, on_interrupt);
     std::signal(SIGTERM, on_interrupt);
@@ -159,7 +80,6 @@ class Trainer {
     start_step_ = step_;
     last_progress_ = start_;
     const bool tty = isatty(STDERR_FILENO);
-    std::vector<double> td_abs;
 
     try {
       while (step_ < t.total_steps) {
@@ -167,7 +87,7 @@ class Trainer {
         env_step();
         ++step_;
         if (step_ > t.learning_starts && step_ % t.train_freq == 0) {
-          for (int g = 0; g < t.gradient_steps; ++g) train_step(td_abs);
+          for (int g = 0; g < t.gradient_steps; ++g) train_step();
         }
         if (step_ % t.eval_every == 0 || step_ == t.total_steps) run_eval(tty);
         if ((t.checkpoint_every > 0 && step_ % t.checkpoint_every == 0) || step_ == t.total_steps) save_checkpoint();
@@ -227,12 +147,13 @@ class Trainer {
     const int m = env_.model().action_dim();
     if (step_ < t.learning_starts) {
       for (int j = 0; j < m; ++j) action[j] = explore_rng_.uniform(-1.0, 1.0);
-    } else if (m == 1) {
-      action[0] = std::clamp(policy_.forward_scalar(obs_.data()) + noise_.sample(explore_rng_), -1.0, 1.0);
-    } else {  // the ML axis: AP's exploration draw, then ML's
-      policy_.forward(obs_.data(), action);
-      action[0] = std::clamp(action[0] + noise_.sample(explore_rng_, noise_.state), -1.0, 1.0);
-      action[1] = std::clamp(action[1] + noise_.sample(explore_rng_, noise_.state_ml), -1.0, 1.0);
+    } else {
+      if (m == 1) {
+        action[0] = policy_.forward_scalar(obs_.data());
+      } else {
+        policy_.forward(obs_.data(), action);
+      }
+      for (int j = 0; j < m; ++j) action[j] = std::clamp(action[j] + noise_.sample(explore_rng_, j), -1.0, 1.0);
     }
     for (int j = 0; j < m; ++j) {
       if (!std::isfinite(action[j])) throw NonFiniteError("non-finite action");
@@ -256,14 +177,7 @@ class Trainer {
     }
     tr.terminated = out.terminated;
     tr.truncated = out.truncated && !out.terminated;
-    nstep_.push(std::move(tr), [&](const pendulum::Transition& x) {
-      if (a.prioritized) {
-        per_.add(x.obs.data(), x.action.data(), x.reward, x.next_obs.data(), x.terminated, x.truncated, x.discount);
-      } else {
-        uniform_.add(x.obs.data(), x.action.data(), x.reward, x.next_obs.data(), x.terminated, x.truncated,
-                     x.discount);
-      }
-    });
+    nstep_.push(std::move(tr), [&](const pendulum::Transition& x) { replay_.add(x); });
     episode_return_ += out.reward;
     ++episode_length_;
     obs_ = next;
@@ -288,23 +202,15 @@ class Trainer {
     }
   }
 
-  void train_step(std::vector<double>& td_abs) {
+  void train_step() {
     const auto& a = cfg_.agent;
-    const std::size_t stored = a.prioritized ? per_.size() : uniform_.size();
-    if (stored < static_cast<std::size_t>(a.batch_size)) return;
+    if (replay_.size() < static_cast<std::size_t>(a.batch_size)) return;
     if (a.lr_schedule == "linear") {
       agent_.set_lr_factor(1.0 - static_cast<double>(step_) / static_cast<double>(cfg_.train.total_steps));
     }
-    UpdateStats s;
-    if (a.prioritized) {
-      const double beta = pendulum::annealed_beta(a.per_beta0, step_, cfg_.train.total_steps);
-      per_.sample(a.batch_size, beta, replay_rng_, batch_);
-      s = agent_.update(batch_, replay_rng_, &td_abs);
-      per_.update_priorities(batch_.index.data(), td_abs.data(), batch_.size);
-    } else {
-      uniform_.sample(a.batch_size, replay_rng_, batch_);
-      s = agent_.update(batch_, replay_rng_, nullptr);
-    }
+    replay_.sample(a.batch_size, step_, cfg_.train.total_steps, replay_rng_, batch_);
+    const UpdateStats s = agent_.update(batch_, replay_rng_, replay_.td_errors());
+    replay_.reprioritize(batch_);
     critic_loss_sum_ += s.critic_loss;
     ++critic_loss_count_;
     if (s.actor_updated) {
@@ -320,20 +226,9 @@ class Trainer {
                                       context_.inputs(cfg_.env));
     last_eval_ = e;
     have_eval_ = true;
-    const double ratio = pd_.mean_cost > 0 ? e.mean_cost / pd_.mean_cost : 0.0;
-    ordered_json j{{"type", "eval"},
-                   {"step", step_},
-                   {"episodes", t.eval_episodes},
-                   {"survival", e.survival},
-                   {"mean_cost", round_sig(e.mean_cost)},
-                   {"cost_vs_pd", round_sig(ratio)},
-                   {"cop_rms_mm", round_sig(e.cop_rms_mm)},
-                   {"cop_velocity_mm_s", round_sig(e.cop_velocity_mm_s)},
-                   {"mean_fall_time_s", round_sig(e.mean_fall_time_s)},
-                   {"critic_loss", round_sig(critic_loss_count_ ? critic_loss_sum_ / critic_loss_count_ : 0.0)},
-                   {"actor_loss", round_sig(actor_loss_last_)},
-                   {"updates", agent_.updates()}};
-    log_.write(j);
+    const Losses losses{critic_loss_count_ ? critic_loss_sum_ / critic_loss_count_ : 0.0, actor_loss_last_,
+                        agent_.updates()};
+    log_.write(eval_record(step_, t.eval_episodes, e, pd_, losses));
     critic_loss_sum_ = 0.0;
     critic_loss_count_ = 0;
     timing_.write(ordered_json{{"step", step_}, {"wall_s", wall_s()}, {"peak_rss_mb", peak_rss_mb()}});
@@ -346,13 +241,7 @@ class Trainer {
       have_best_ = true;
       pendulum::save_mlp((dir_ / "actor_best.txt").string(), policy_);
     }
-    if (cfg_.output.progress && !tty) {
-      char buf[256];
-      std::snprintf(buf, sizeof buf, "step %lld/%lld  eval: survive %.0f%%, cost %.3g (%.2fx reference), COP RMS %.2f mm",
-                    static_cast<long long>(step_), static_cast<long long>(t.total_steps), 100 * e.survival,
-                    e.mean_cost, ratio, e.cop_rms_mm);
-      std::cerr << buf << "\n";
-    }
+    if (cfg_.output.progress && !tty) std::cerr << eval_line(step_, t.total_steps, e, pd_) << "\n";
   }
 
   void progress(bool force) {
@@ -361,17 +250,8 @@ class Trainer {
     last_progress_ = now;
     const double elapsed = std::chrono::duration<double>(now - start_).count();
     const double rate = elapsed > 0 ? (step_ - start_step_) / elapsed : 0.0;
-    const double eta = rate > 0 ? (cfg_.train.total_steps - step_) / rate : 0.0;
-    char evalbuf[96] = "no eval yet";
-    if (have_eval_) {
-      std::snprintf(evalbuf, sizeof evalbuf, "eval: survive %.0f%%, cost %.2fx reference", 100 * last_eval_.survival,
-                    pd_.mean_cost > 0 ? last_eval_.mean_cost / pd_.mean_cost : 0.0);
-    }
-    char buf[256];
-    std::snprintf(buf, sizeof buf, "\r\033[Kstep %lld/%lld  episodes %lld  %s  %.0f steps/s  ETA %s",
-                  static_cast<long long>(step_), static_cast<long long>(cfg_.train.total_steps),
-                  static_cast<long long>(episode_), evalbuf, rate, format_duration(eta).c_str());
-    std::cerr << buf << std::flush;
+    std::cerr << progress_line(step_, cfg_.train.total_steps, episode_, have_eval_ ? &last_eval_ : nullptr, pd_, rate)
+              << std::flush;
   }
 
   // Everything a resumed run needs, listed once: save_checkpoint and load_checkpoint both walk
@@ -395,8 +275,8 @@ class Trainer {
     v("rng_explore", explore_rng_);
     v("rng_replay", replay_rng_);
     v("obs", std::span(obs_));
-    v("ou_state", noise_.state);
-    if (cfg_.env.ml_axis) v("ou_state_ml", noise_.state_ml);
+    v("ou_state", noise_.state[0]);
+    if (cfg_.env.ml_axis) v("ou_state_ml", noise_.state[1]);
     visit_eval(v, "pd", pd_);
     v("have_best", have_best_);
     visit_eval(v, "best", best_);
@@ -405,12 +285,7 @@ class Trainer {
     v("critic_loss_count", critic_loss_count_);
     v("actor_loss_last", actor_loss_last_);
     checkpoint::visit_n_step(v, "nstep_pending", nstep_, obs_dim_, cfg_.env.action_dim());
-    if (cfg_.agent.prioritized) {
-      checkpoint::visit_storage(v, "replay", per_.storage());
-      checkpoint::visit_priorities(v, "per", per_);
-    } else {
-      checkpoint::visit_storage(v, "replay", uniform_.storage());
-    }
+    replay_.visit(v);
   }
 
   void save_checkpoint() {
@@ -443,7 +318,7 @@ class Trainer {
                    {"pd_mean_cost", pd_.mean_cost},
                    {"final", {{"survival", last_eval_.survival},
                               {"mean_cost", last_eval_.mean_cost},
-                              {"cost_vs_pd", pd_.mean_cost > 0 ? last_eval_.mean_cost / pd_.mean_cost : 0.0},
+                              {"cost_vs_pd", cost_vs_reference(last_eval_, pd_)},
                               {"cop_rms_mm", last_eval_.cop_rms_mm},
                               {"cop_velocity_mm_s", last_eval_.cop_velocity_mm_s}}},
                    {"best", {{"step", best_step_}, {"survival", best_.survival}, {"mean_cost", best_.mean_cost}}}};
@@ -462,8 +337,7 @@ class Trainer {
   pendulum::Environment env_;
   Agent agent_;
   int obs_dim_;
-  pendulum::ReplayBuffer uniform_;
-  pendulum::PrioritizedReplayBuffer per_;
+  Replay replay_;
   pendulum::NStepAccumulator nstep_;
   pendulum::Rng explore_rng_, replay_rng_;
   ActionNoise noise_;

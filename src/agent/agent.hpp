@@ -9,10 +9,10 @@
 #include <string>
 #include <vector>
 
-#include "backprop.hpp"
-#include "config.hpp"
-#include "fused_adam.hpp"
-#include "mlp_net.hpp"
+#include "agent/backprop.hpp"
+#include "config/schema.hpp"
+#include "agent/fused_adam.hpp"
+#include "agent/mlp_net.hpp"
 #include "pendulum/learning/mlp.hpp"
 #include "pendulum/learning/replay_buffer.hpp"
 #include "pendulum/model/state.hpp"

@@ -1,4 +1,4 @@
-#include "mlp_net.hpp"
+#include "agent/mlp_net.hpp"
 
 namespace trainer {
 namespace {

@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <string>
 
-#include "config.hpp"
+#include "config/config.hpp"
 
 namespace trainer {
 

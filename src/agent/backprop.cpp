@@ -1,6 +1,6 @@
-#include "backprop.hpp"
+#include "agent/backprop.hpp"
 
-#include "mlp_net.hpp"
+#include "agent/mlp_net.hpp"
 
 #include <dlfcn.h>
 

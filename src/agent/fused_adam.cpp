@@ -1,4 +1,4 @@
-#include "fused_adam.hpp"
+#include "agent/fused_adam.hpp"
 
 #include <utility>
 

@@ -1,4 +1,4 @@
-#include "run_directory.hpp"
+#include "run/run_directory.hpp"
 
 #include <fstream>
 #include <nlohmann/json.hpp>

@@ -1,4 +1,4 @@
-#include "evaluation.hpp"
+#include "run/evaluation.hpp"
 
 #include <cmath>
 

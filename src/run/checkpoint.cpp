@@ -1,8 +1,8 @@
-#include "checkpoint.hpp"
+#include "run/checkpoint.hpp"
 
 #include <cstring>
 
-#include "atomic_file.hpp"
+#include "run/atomic_file.hpp"
 
 namespace fs = std::filesystem;
 

@@ -1,0 +1,115 @@
+#include "config/presets.hpp"
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "config/config.hpp"
+#include "config/suggest.hpp"
+
+namespace trainer {
+namespace {
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+// The folders of a ':'-separated environment variable, then the source tree's own.
+std::vector<std::string> search_dirs(const char* variable, const std::string& built_in) {
+  std::vector<std::string> dirs;
+  if (const char* env = std::getenv(variable)) {
+    std::stringstream ss(env);
+    for (std::string d; std::getline(ss, d, ':');)
+      if (!d.empty()) dirs.push_back(d);
+  }
+  dirs.push_back(built_in);
+  return dirs;
+}
+
+// NAME.json from the first of `dirs` that holds one, parsed, with its path; an unknown name
+// is a ConfigError on `key` of `source` that lists the names found.
+std::pair<std::string, json> find_named(const char* kind, const std::string& key, const std::string& name,
+                                        const std::vector<std::string>& dirs, const std::string& source) {
+  std::vector<std::string> known;
+  for (const auto& dir : dirs) {
+    const fs::path path = fs::path(dir) / (name + ".json");
+    if (fs::is_regular_file(path)) {
+      std::ifstream in(path);
+      try {
+        return {path.string(), json::parse(in)};
+      } catch (const json::parse_error& e) {
+        throw ConfigError(std::string(kind) + " " + path.string() + ": not valid JSON (" + e.what() + ")");
+      }
+    }
+    if (fs::is_directory(dir)) {
+      for (const auto& entry : fs::directory_iterator(dir))
+        if (entry.path().extension() == ".json") known.push_back(entry.path().stem().string());
+    }
+  }
+  std::sort(known.begin(), known.end());
+  std::string list;
+  for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
+  throw ConfigError("config " + source + ": unknown " + kind + " '" + key + "' = \"" + name + "\"" +
+                    suggestion(name, known) + " (" + kind + "s: " + (list.empty() ? "none found" : list) + ")");
+}
+
+// data must be an object whose keys are among `known`, each of those but "description" an object.
+void check_shape(const json& data, const std::string& what, const std::vector<std::string>& known,
+                 const std::string& required) {
+  std::string list;
+  for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
+  if (!data.is_object() || (!required.empty() && !(data.contains(required) && data[required].is_object()))) {
+    throw ConfigError(what + ": must be an object" + (required.empty() ? "" : " with an '" + required + "' object") +
+                      " (keys: " + list + ")");
+  }
+  for (auto it = data.begin(); it != data.end(); ++it) {
+    if (std::find(known.begin(), known.end(), it.key()) == known.end()) {
+      throw ConfigError(what + ": unknown key '" + it.key() + "'" + suggestion(it.key(), known) + " (known: " + list +
+                        ")");
+    }
+    if (it.key() != "description" && !it.value().is_object()) {
+      throw ConfigError(what + ": '" + it.key() + "' must be an object");
+    }
+  }
+}
+
+}  // namespace
+
+std::vector<std::string> preset_dirs() { return search_dirs("PENDULUM_PRESETS", PENDULUM_PRESET_DIR); }
+std::vector<std::string> recipe_dirs() { return search_dirs("PENDULUM_RECIPES", PENDULUM_RECIPE_DIR); }
+
+NamedPart load_preset(const std::string& name, const std::string& source) {
+  auto [path, data] = find_named("preset", "env.preset", name, preset_dirs(), source);
+  check_shape(data, "preset " + path, {"description", "env", "controller"}, "env");
+  NamedPart part{path, json::object()};
+  part.sections["env"] = data["env"];
+  if (data.contains("controller")) {  // kp -> train.reference_kp, and so on
+    const std::string prefix = "reference_";
+    std::vector<std::string> gains;  // the train fields reference_GAIN
+    for_each_train_field([&](const std::string& field, auto...) {
+      if (field.rfind(prefix, 0) == 0) gains.push_back(field.substr(prefix.size()));
+    });
+    json& train = part.sections["train"] = json::object();
+    for (auto it = data["controller"].begin(); it != data["controller"].end(); ++it) {
+      if (std::find(gains.begin(), gains.end(), it.key()) == gains.end()) {
+        throw ConfigError("preset " + path + ": unknown key 'controller." + it.key() + "'" +
+                          suggestion(it.key(), gains));
+      }
+      train[prefix + it.key()] = it.value();
+    }
+  }
+  return part;
+}
+
+NamedPart load_recipe(const std::string& name, const std::string& source) {
+  auto [path, data] = find_named("recipe", "recipe", name, recipe_dirs(), source);
+  check_shape(data, "recipe " + path, {"description", "env", "agent", "train"}, "");
+  data.erase("description");
+  if (data.contains("env") && data["env"].contains("preset")) {
+    throw ConfigError("recipe " + path + ": 'env.preset' belongs in the config, not its recipe");
+  }
+  return {path, data};
+}
+
+}  // namespace trainer
