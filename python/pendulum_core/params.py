@@ -40,8 +40,8 @@ def preset_names() -> list[str]:
     return sorted({p.stem for d in preset_dirs() for p in d.glob("*.json")})
 
 
-def load_preset(name: str) -> dict[str, Any]:
-    """The env values of preset NAME ({"description": ..., "env": {...}} in NAME.json)."""
+def _read_preset(name: str) -> dict[str, Any]:
+    """Preset NAME's file ({"description", "env", "controller"} in NAME.json), checked."""
     for d in preset_dirs():
         path = d / f"{name}.json"
         if path.is_file():
@@ -55,13 +55,34 @@ def load_preset(name: str) -> dict[str, Any]:
         raise ValueError(f"preset {path}: not valid JSON ({e})") from None
     if not isinstance(data, dict) or not isinstance(data.get("env"), dict):
         raise ValueError(f"preset {path}: must be an object with an 'env' object")
-    extra = set(data) - {"description", "env"}
+    extra = set(data) - {"description", "env", "controller"}
     if extra:
-        raise ValueError(f"preset {path}: unknown key(s) {sorted(extra)} (known: description, env)")
+        raise ValueError(f"preset {path}: unknown key(s) {sorted(extra)} (known: description, env, controller)")
     for key in data["env"]:
         if key not in _FIELDS:
             raise ValueError(f"preset {path}: {_unknown(key, _FIELDS)}")
-    return dict(data["env"])
+    controller = data.get("controller", {})
+    if not isinstance(controller, dict):
+        raise ValueError(f"preset {path}: 'controller' must be an object")
+    for key in controller:
+        if key not in CONTROLLER_GAINS:
+            raise ValueError(f"preset {path}: {_unknown(key, CONTROLLER_GAINS, 'controller gain')}")
+    return data
+
+
+# A preset's controller gains, in units of m g l (the trainer's train.reference_GAIN).
+CONTROLLER_GAINS = ("kp", "kd", "ki", "kp_ml", "kd_ml", "ki_ml")
+
+
+def load_preset(name: str) -> dict[str, Any]:
+    """The env values of preset NAME."""
+    return dict(_read_preset(name)["env"])
+
+
+def preset_controller(name: str) -> dict[str, float]:
+    """The classical controller's gains fitted with preset NAME ({"kp": ..., "kd": ..., "ki": ...},
+    and kp_ml, kd_ml, ki_ml for a two-axis model; m g l units), {} where it has none."""
+    return dict(_read_preset(name).get("controller", {}))
 
 
 def params_from_dict(values: Mapping[str, Any], base: _core.Params | None = None) -> _core.Params:
