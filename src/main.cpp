@@ -51,7 +51,7 @@ int main(int argc, char** argv) {
   std::string config_path, run_dir, resume_dir;
   std::vector<std::string> overrides;
   bool overwrite = false, dump = false;
-  std::int64_t kill_at = -1;
+  std::int64_t kill_at = -1, nan_reward_at = -1;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     auto value = [&](std::string& out) {
@@ -80,6 +80,10 @@ int main(int argc, char** argv) {
       std::string v;
       if (!value(v)) return usage_error("--kill-at-step needs a step");
       kill_at = std::stoll(v);
+    } else if (a == "--nan-reward-at-step") {  // tests only: a diverging run's non-finite reward
+      std::string v;
+      if (!value(v)) return usage_error("--nan-reward-at-step needs a step");
+      nan_reward_at = std::stoll(v);
     } else {
       return usage_error("unknown argument '" + a + "'");
     }
@@ -99,6 +103,7 @@ int main(int argc, char** argv) {
   trainer::Config config;
   trainer::RunOptions options;
   options.kill_at_step = kill_at;
+  options.nan_reward_at_step = nan_reward_at;
   try {
     if (!resume_dir.empty()) {
       if (!config_path.empty() || overwrite || !overrides.empty()) {

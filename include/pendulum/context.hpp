@@ -2,7 +2,7 @@
 // episode reset from [low, high] (uniform, or uniform in log), and shown to the policy as
 // inputs normalised to [-1, 1] after its observation. A context policy trained over these
 // ranges is then simulated at any values inside them (ContextPolicy, policy.hpp), so that a
-// fit's candidate is a simulation and not a training (route (b) of issue 10).
+// fit's candidate is a simulation and not a training.
 #pragma once
 
 #include <cmath>

@@ -53,7 +53,8 @@ struct Checker {
   template <class T>
   void operator()(const std::vector<T>& v) const {
     if (v.size() < rule.min_items) {
-      require(false, key, "an array of at least " + std::to_string(rule.min_items) + " entries");
+      const std::size_t n = rule.min_items;
+      require(false, key, "an array of at least " + std::to_string(n) + (n == 1 ? " entry" : " entries"));
     }
     if constexpr (std::is_arithmetic_v<T> && !std::is_same_v<T, bool>) {
       for (const T x : v) {

@@ -8,6 +8,7 @@
 #include <csignal>
 #include <filesystem>
 #include <iostream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <span>
 
@@ -168,6 +169,7 @@ class Trainer {
     tr.obs.assign(obs_.begin(), obs_.end());
     tr.action.assign(action, action + m);
     tr.reward = static_cast<float>(a.reward_scale * shaped);
+    if (step_ == opt_.nan_reward_at_step) tr.reward = std::numeric_limits<float>::quiet_NaN();
     const pendulum::Observation next = with_context(r.observation);  // the episode's context still
     tr.next_obs.assign(next.begin(), next.end());
     if (a.critic_state) {  // the replay row's tail: the true state, for the critic only

@@ -29,6 +29,7 @@ if(PENDULUM_BUILD_TRAINER)
   # Config parsing: no torch.
   add_executable(trainer_config_tests test_main.cpp test_config.cpp)
   target_link_libraries(trainer_config_tests PRIVATE trainer_config Catch2::Catch2)
+  target_compile_definitions(trainer_config_tests PRIVATE PENDULUM_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
   catch_discover_tests(trainer_config_tests)
 
   # libtorch against the core's Eigen MLP; hand-derived gradients; checkpoints.

@@ -1,6 +1,9 @@
 // Trainer config: defaults, JSON mirror, and errors that name the key.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
+#include <filesystem>
+
 #include "config/config.hpp"
 
 using namespace trainer;
@@ -159,4 +162,116 @@ TEST_CASE("the context section: empty by default, parsed, dumped, and its errors
   CHECK(error_of(R"({"env": {"damping": 5}, "context": {"fields": ["damping"], "low": [0.5], "high": [2]}})") ==
         "config cfg.json: 'env.damping': the evaluation runs at env's values, but 'damping' = 5 lies outside the "
         "context range [0.5, 2]");
+}
+
+TEST_CASE("a value outside its field's range fails on one line naming the key, the value and the range", "[config]") {
+  const std::pair<const char*, const char*> cases[] = {
+      {R"({"env": {"omega0_max": 1e308}})", "config cfg.json: invalid parameter 'env.omega0_max' = 1e+308: must be in [0, 10]"},
+      {R"({"agent": {"obs_scale_omega": 1e308}})", "config cfg.json: 'agent.obs_scale_omega' = 1e+308: must be in (0, 10000]"},
+      {R"({"agent": {"actor_lr": 2}})", "config cfg.json: 'agent.actor_lr' = 2: must be in (0, 1]"},
+      {R"({"agent": {"reward_scale": 1e30}})", "config cfg.json: 'agent.reward_scale' = 1e+30: must be in (0, 1000000]"},
+      {R"({"agent": {"algorithm": "sac"}})", "config cfg.json: 'agent.algorithm' = \"sac\": must be ddpg or td3"},
+      {R"({"agent": {"actor_hidden": [64, 0]}})",
+       "config cfg.json: 'agent.actor_hidden' = [64, 0]: must be an array of entries in [1, 65536]"},
+      {R"({"agent": {"critic_hidden": []}})", "config cfg.json: 'agent.critic_hidden' must be an array of at least 1 entry"},
+      {R"({"train": {"reference_kp": -1}})", "config cfg.json: 'train.reference_kp' = -1: must be in [0, 20]"},
+      {R"({"train": {"eval_seconds": 5}})", "config cfg.json: 'train.eval_seconds' = 5: must be in (5, 3600]"},
+      {R"({"train": {"threads": 0}})", "config cfg.json: 'train.threads' = 0: must be in [1, 256]"},
+      {R"({"env": {"dt": 0.5}})", "config cfg.json: invalid parameter 'env.dt' = 0.5: must be in (0, 0.1]"},
+      {R"({"env": {"mass": 1000}})", "config cfg.json: invalid parameter 'env.mass' = 1000: must be in (0, 500]"},
+      {R"({"output": {"run_dir": ""}})", "config cfg.json: 'output.run_dir' = \"\": must be a non-empty text"},
+  };
+  for (const auto& [json, message] : cases) {
+    INFO(json);
+    CHECK(error_of(json) == message);
+  }
+  // --set values are checked by the same rules.
+  CHECK_THROWS_WITH(parse_config("{}", "cfg.json", {"agent.obs_scale_omega=1e308"}),
+                    "config cfg.json --set agent.obs_scale_omega=1e308: 'agent.obs_scale_omega' = 1e+308: must be in "
+                    "(0, 10000]");
+}
+
+TEST_CASE("every schema field is documented, named once, and its default lies within its rule", "[config]") {
+  Config c;
+  std::vector<std::string> names;
+  for_each_section(c, [&](const std::string& section, auto&, auto fields) {
+    fields([&](const char* name, auto, const char* doc, const Rule&) {
+      CHECK(std::string(doc).size() > 5);
+      names.push_back(section + "." + name);
+    });
+  });
+  std::sort(names.begin(), names.end());
+  CHECK(std::adjacent_find(names.begin(), names.end()) == names.end());
+  CHECK(names.size() > 80);
+  CHECK_NOTHROW(validate(c));
+}
+
+TEST_CASE("a preset carries the controller fitted with it; the config's own gains win", "[config][preset]") {
+  const Config young = parse_config(R"({"env": {"preset": "young_adult"}})", "cfg.json");
+  CHECK(young.env.stiffness == 144.9);
+  CHECK(young.train.reference_kp == 1.549);
+  CHECK(young.train.reference_kd == 0.5254);
+  CHECK(young.train.reference_ki == 0.0);
+  const Config two = parse_config(R"({"env": {"preset": "young_adult_2d"}})", "cfg.json");
+  CHECK(two.train.reference_kp_ml == 1.7016);
+  CHECK(two.train.reference_kd_ml == 0.4242);
+  const Config own = parse_config(R"({"env": {"preset": "young_adult"}, "train": {"reference_kp": 1.7}})", "cfg.json");
+  CHECK(own.train.reference_kp == 1.7);
+  CHECK(own.train.reference_kd == 0.5254);  // the preset's, where the config sets none
+  CHECK(parse_config(R"({"env": {"preset": "thesis"}})", "cfg.json").train.reference_kp == 1.3);
+}
+
+TEST_CASE("a recipe is a named base between the preset and the config's own sections", "[config][recipe]") {
+  const Config c = parse_config(R"({"recipe": "td3_fitted", "env": {"preset": "young_adult"}})", "cfg.json");
+  CHECK(c.agent.algorithm == "td3");
+  CHECK(c.agent.smooth_temporal == 300.0);
+  CHECK(c.env.w_omega == 0.045);
+  CHECK(c.env.observe_efference);
+  CHECK(c.env.stiffness == 144.9);  // the preset's model
+  CHECK(c.train.total_steps == 30000);
+  CHECK(c.train.reference_kp == 1.549);  // the preset's controller
+  // The config's own values, then --set, win over the recipe's.
+  const Config own = parse_config(R"({"recipe": "td3_fitted", "agent": {"tau": 0.01}, "env": {"w_omega": 0.2}})",
+                                  "cfg.json", {"agent.smooth_spatial=1"});
+  CHECK(own.agent.tau == 0.01);
+  CHECK(own.env.w_omega == 0.2);
+  CHECK(own.agent.smooth_spatial == 1.0);
+  CHECK(own.agent.smooth_temporal == 300.0);
+  // The dump stands alone: neither recipe nor preset, and it reads back to itself.
+  const std::string dumped = config_to_json(c);
+  CHECK(dumped.find("recipe") == std::string::npos);
+  CHECK(dumped.find("preset") == std::string::npos);
+  CHECK(config_to_json(parse_config(dumped, "dump")) == dumped);
+
+  CHECK_THAT(error_of(R"({"recipe": "td3_fited"})"),
+             Catch::Contains("unknown recipe 'recipe' = \"td3_fited\"; did you mean 'td3_fitted'?") &&
+                 Catch::Contains("td3_delayed"));
+  CHECK_THAT(error_of(R"({"recipe": 3})"), Catch::Contains("'recipe' must be a name"));
+  CHECK_THAT(error_of(R"({"recipes": "td3_fitted"})"), Catch::Contains("unknown section 'recipes'; did you mean 'recipe'?"));
+}
+
+TEST_CASE("every shipped config, preset and recipe resolves and validates", "[config]") {
+  namespace fs = std::filesystem;
+  const fs::path root(PENDULUM_CONFIG_DIR);
+  int configs = 0, presets = 0, recipes = 0;
+  for (const auto& entry : fs::recursive_directory_iterator(root)) {
+    const fs::path& p = entry.path();
+    if (p.extension() != ".json") continue;
+    const std::string folder = p.parent_path().filename().string();
+    INFO(p.string());
+    if (folder == "sweeps") continue;  // sweep files name a base config: not configs themselves
+    if (folder == "presets") {
+      CHECK_NOTHROW(parse_config(R"({"env": {"preset": ")" + p.stem().string() + "\"}}", "preset"));
+      ++presets;
+    } else if (folder == "recipes") {
+      CHECK_NOTHROW(parse_config(R"({"recipe": ")" + p.stem().string() + "\"}", "recipe"));
+      ++recipes;
+    } else {
+      CHECK_NOTHROW(load_config(p.string()));
+      ++configs;
+    }
+  }
+  CHECK(configs >= 8);
+  CHECK(presets >= 8);
+  CHECK(recipes >= 2);
 }

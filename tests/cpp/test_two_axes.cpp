@@ -1,4 +1,4 @@
-// The two-axis model (README "Two axes"): ML off is the one-axis model; with it on, each axis
+// The two-axis model (Params::ml_axis): ML off is the one-axis model; with it on, each axis
 // is the one-axis model of its own parameters, composed (AP draws first); the per-axis odd MLP.
 #include <catch2/catch.hpp>
 #include <cmath>

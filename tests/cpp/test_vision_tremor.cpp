@@ -1,5 +1,5 @@
 // Vision (a second sensory channel, fused by inverse variance) and the rest-tremor torque,
-// each against its definition in the README, "The model beyond the spec".
+// each against its definition (Params::seen_noise, sensor.hpp, tremor.hpp).
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <vector>

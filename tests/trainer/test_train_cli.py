@@ -195,6 +195,23 @@ def test_overwrite_replaces_a_run_directory_and_nothing_else(train_exe, smoke_ru
     assert [r["step"] for r in records(old) if r["type"] == "eval"] == [1000]
 
 
+def test_values_outside_the_physical_ranges_fail_before_anything_is_written(train_exe, tmp_path):
+    # Both passed validation once, and the runs died later: at the first step (exit 1) and at
+    # the first update (exit 3).
+    cases = [("env.omega0_max=1e308", "'env.omega0_max' = 1e+308: must be in [0, 10]"),
+             ("agent.obs_scale_omega=1e308", "'agent.obs_scale_omega' = 1e+308: must be in (0, 10000]")]
+    cfg = write_config(tmp_path / "cfg.json")
+    for i, (setting, message) in enumerate(cases):
+        run_dir = tmp_path / f"run{i}"
+        _assert_clean_failure(run(train_exe, "--config", cfg, "--set", setting, "--run-dir", run_dir), message)
+        assert not run_dir.exists()
+        key, value = setting.split("=")
+        section, name = key.split(".")
+        path = write_config(tmp_path / f"bad{i}.json", {section: {name: float(value)}})
+        _assert_clean_failure(run(train_exe, "--config", path, "--run-dir", run_dir), message, str(path))
+        assert not run_dir.exists()
+
+
 def test_dump_config_prints_every_default(train_exe):
     result = run(train_exe, "--dump-config")
     assert result.returncode == 0
@@ -206,11 +223,12 @@ def test_dump_config_prints_every_default(train_exe):
 
 
 def test_non_finite_losses_stop_the_run_and_keep_the_checkpoint(train_exe, tmp_path):
+    # The ranges keep every config's losses finite: a NaN reward stored at step 1500 stands
+    # for a run that diverged.
     cfg = write_config(tmp_path / "cfg.json", {
-        "agent": {"critic_lr": 1e30, "actor_lr": 1e30, "reward_scale": 1e30},
         "train": {"total_steps": 3000, "learning_starts": 1000, "checkpoint_every": 1000},
     })
-    result = run(train_exe, "--config", cfg, "--run-dir", tmp_path / "run")
+    result = run(train_exe, "--config", cfg, "--run-dir", tmp_path / "run", "--nan-reward-at-step", 1500)
     assert result.returncode == 3, result.stderr
     assert "non-finite" in result.stderr
     assert "Last good checkpoint: step 1000" in result.stderr
@@ -218,22 +236,24 @@ def test_non_finite_losses_stop_the_run_and_keep_the_checkpoint(train_exe, tmp_p
 
 
 def test_shipped_default_config_is_the_fitted_young_adult(train_exe):
-    """configs/default.json is the young-adult preset (fitted to people) with the efference copy
-    and the learned fit's reward weights; every other model field is the spec's default, and the
-    reference is the classical fit's PD."""
+    """configs/default.json is the young-adult preset (fitted to people, with its classical PD)
+    and the fitted recipe (the efference copy, the learned fit's reward weights, TD3's
+    settings); every other field is the spec's default, and the reference is the preset's PD."""
     import pathlib
     root = pathlib.Path(__file__).resolve().parents[2]
     shipped = json.loads((root / "configs" / "default.json").read_text())
     resolved = json.loads(run(train_exe, "--config", root / "configs" / "default.json", "--dump-config").stdout)
     spec = json.loads(run(train_exe, "--dump-config").stdout)
-    preset = json.loads((root / "configs" / "presets" / "young_adult.json").read_text())["env"]
-    own = {k: v for k, v in shipped["env"].items() if k != "preset"}
-    assert shipped["env"]["preset"] == "young_adult" and own["observe_efference"] is True
-    assert set(own) == {"observe_efference", "w_omega", "w_tau"}  # the model itself is the preset's
-    assert resolved["env"] == {**spec["env"], **preset, **own}
-    described = json.loads((root / "configs" / "presets" / "young_adult.json").read_text())["description"]
-    for gain in ("reference_kp", "reference_kd"):
-        assert f"{resolved['train'][gain]:.4g}" in described
+    preset = json.loads((root / "configs" / "presets" / "young_adult.json").read_text())
+    recipe = json.loads((root / "configs" / "recipes" / "td3_fitted.json").read_text())
+    assert shipped["env"] == {"preset": "young_adult"} and shipped["recipe"] == "td3_fitted"
+    assert recipe["env"] == {"observe_efference": True, "w_omega": 0.045, "w_tau": 0.123}
+    assert resolved["env"] == {**spec["env"], **preset["env"], **recipe["env"]}
+    assert resolved["agent"] == {**spec["agent"], **recipe["agent"]}
+    gains = {f"reference_{k}": v for k, v in preset["controller"].items()}
+    assert resolved["train"] == {**spec["train"], **gains, **recipe["train"]}
+    for gain in ("kp", "kd"):
+        assert f"{preset['controller'][gain]:.4g}" in preset["description"]
 
 
 def test_resuming_a_finished_run_changes_nothing(train_exe, smoke_run, tmp_path):

@@ -7,7 +7,7 @@
 // 2018, "Learning symmetric and low-energy locomotion", made exact by construction).
 // With mirror_dim k below the input size, only the first k inputs change sign in f(-obs): the
 // rest (a context policy's parameters, context.hpp) are not mirrored, so pi(-s, c) = -pi(s, c).
-// With odd_axes A = 2 (the two-axis model, README "Two axes") the mirrored inputs are A equal
+// With odd_axes A = 2 (the two-axis model, Params::ml_axis) the mirrored inputs are A equal
 // blocks, one per axis, and output j belongs to axis j: the symmetry holds per axis,
 // pi_j(M_i s) = (i == j ? -1 : 1) pi_j(s) for M_i flipping block i, by averaging over the 2^A
 // sign patterns g: pi_j(s) = 2^-A sum_g sign_j(g) f_j(g s).

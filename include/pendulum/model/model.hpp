@@ -9,7 +9,7 @@
 // then z(-1), eta_1, eta_2 where they are on, then the tremor's phase phi_0 (uniform) where it is on. A term whose amplitude is zero draws nothing,
 // so the thesis's model keeps its random stream.
 //
-// With the ML axis (Params::ml_axis; README "Two axes") the model is two of these one-axis models,
+// With the ML axis (Params::ml_axis) the model is two of these one-axis models,
 // AP and ML (Params::ml_params), composed: action [a_AP, a_ML], observation [AP's, ML's], the
 // noise draws AP's then ML's (a reset draws AP's then ML's too), reward the sum, termination when
 // either axis falls. Without it the model is the one-axis model, the same code path.

@@ -32,7 +32,8 @@ struct Params {
   double sensory_noise_theta = 0.0;  // SD s_theta of white noise on the seen lean, rad
   double sensory_noise_omega = 0.0;  // SD s_omega of white noise on the seen angular velocity, rad/s
   double sensory_noise_time_constant = 0.0;  // correlation time of the sensory noise, s (0 = white)
-  // Vision and tremor, README "The model beyond the spec": a visual channel fused with the one above by reliability,
+  // Vision and tremor, beyond the spec: a visual channel fused with the one above by reliability
+  // (inverse variance, seen_noise()),
   double visual_noise_theta = 0.0;   // SD of the visual channel's lean estimate, rad (0 = no visual channel)
   double visual_noise_omega = 0.0;   // SD of its angular-velocity estimate, rad/s (0 = no visual channel)
   bool eyes_closed = false;          // the visual channel is off: the controller has the other channel only
@@ -54,7 +55,7 @@ struct Params {
   double omega0_max = 0.0625;       // reset draws omega_0 ~ U(-omega0_max, omega0_max), rad/s
   bool observe_torque = false;      // append the previous applied torque tau(t-1), N m (not delayed), to the observation
   bool observe_efference = false;   // append the last d actions a(t-d) .. a(t-1) (efference copy)
-  // Medio-lateral axis, README "Two axes": a second inverted pendulum of the same body in the frontal
+  // Medio-lateral axis: a second inverted pendulum of the same body in the frontal
   // plane, decoupled from the first, with its own passive ankle/hip stiffness and damping, motor
   // noise, slow disturbance, torque limit and sensory noise (Winter 1995; Winter et al. 1998). It
   // shares the body (mass, length, inertia), the muscle filter, the sensory delay and its noise's
@@ -123,8 +124,6 @@ struct Range {
 
 namespace range {
 inline constexpr double inf = INFINITY;
-inline constexpr Range positive{0.0, inf, true, true};
-inline constexpr Range nonnegative{0.0, inf, false, true};
 inline constexpr Range flag{0.0, 1.0};
 }  // namespace range
 
@@ -134,37 +133,41 @@ inline constexpr Range flag{0.0, 1.0};
 template <class F>
 void for_each_field(F&& f) {
   using namespace range;
-  f("mass", &Params::mass, "body mass above the ankle, kg", positive);
-  f("length", &Params::length, "ankle to centre of mass, m", positive);
-  f("gravity", &Params::gravity, "gravitational acceleration, m/s^2", positive);
-  f("inertia", &Params::inertia, "moment of inertia about the ankle, kg m^2; 0 = point mass m*l^2", nonnegative);
-  f("damping", &Params::damping, "passive ankle damping b, N m s/rad", nonnegative);
-  f("stiffness", &Params::stiffness, "passive ankle stiffness k, N m/rad", nonnegative);
-  f("tau_max", &Params::tau_max, "controller torque at action +-1, N m", positive);
-  f("noise_amplitude", &Params::noise_amplitude, "motor noise standard deviation c, N m", nonnegative);
+  // Each range holds every person (and the thesis's model) with room to spare, and stops values
+  // that no body has before they reach the integrator: a child to a heavy adult, ankle
+  // torques of a few hundred N m (m g l is about 700 N m), sway of a few degrees.
+  f("mass", &Params::mass, "body mass above the ankle, kg", Range{0.0, 500.0, true, false});
+  f("length", &Params::length, "ankle to centre of mass, m", Range{0.0, 3.0, true, false});
+  f("gravity", &Params::gravity, "gravitational acceleration, m/s^2", Range{0.0, 30.0, true, false});
+  f("inertia", &Params::inertia, "moment of inertia about the ankle, kg m^2; 0 = point mass m*l^2", Range{0.0, 5000.0});
+  f("damping", &Params::damping, "passive ankle damping b, N m s/rad", Range{0.0, 1e4});
+  f("stiffness", &Params::stiffness, "passive ankle stiffness k, N m/rad", Range{0.0, 1e5});
+  f("tau_max", &Params::tau_max, "controller torque at action +-1, N m", Range{0.0, 1e4, true, false});
+  f("noise_amplitude", &Params::noise_amplitude, "motor noise standard deviation c, N m", Range{0.0, 1000.0});
   f("filter_factor", &Params::filter_factor, "first-order torque filter factor lambda, dimensionless",
     Range{0.0, 1.0, true, false});
   f("muscle_time_constant", &Params::muscle_time_constant,
     "muscle activation time constant T_m, s; > 0 sets lambda = 1 - exp(-dt/T_m), 0 = use filter_factor",
     Range{0.0, 10.0});
   f("slow_disturbance", &Params::slow_disturbance, "standard deviation c_slow of the slow disturbance torque, N m",
-    nonnegative);
+    Range{0.0, 1000.0});
   f("slow_time_constant", &Params::slow_time_constant, "correlation time T_slow of the slow disturbance, s",
-    Range{0.0, 1e6, true, false});
+    Range{0.0, 1e4, true, false});
   f("sensory_delay", &Params::sensory_delay, "sensory delay; the controller sees the state of d = round(delay/dt) "
     "steps ago, s", Range{0.0, 2.0});
+  // Sensory noise: 1 rad and 10 rad/s are already far beyond any sense of lean.
   f("sensory_noise_theta", &Params::sensory_noise_theta, "standard deviation of the noise on the seen lean, rad",
-    nonnegative);
+    Range{0.0, 1.0});
   f("sensory_noise_omega", &Params::sensory_noise_omega,
-    "standard deviation of the noise on the seen angular velocity, rad/s", nonnegative);
+    "standard deviation of the noise on the seen angular velocity, rad/s", Range{0.0, 10.0});
   f("sensory_noise_time_constant", &Params::sensory_noise_time_constant,
     "correlation time of the sensory noise (a first-order autoregression with the same SD), s; 0 = white",
-    Range{0.0, 1e6});
+    Range{0.0, 1e4});
   f("visual_noise_theta", &Params::visual_noise_theta,
     "standard deviation of the visual channel's lean estimate, fused with the other channel's, rad; 0 = no vision",
-    nonnegative);
+    Range{0.0, 1.0});
   f("visual_noise_omega", &Params::visual_noise_omega,
-    "standard deviation of the visual channel's angular-velocity estimate, rad/s; 0 = no vision", nonnegative);
+    "standard deviation of the visual channel's angular-velocity estimate, rad/s; 0 = no vision", Range{0.0, 10.0});
   f("eyes_closed", &Params::eyes_closed, "the visual channel is off (Romberg condition)", flag);
   f("eyes_closed_weight_theta", &Params::eyes_closed_weight_theta,
     "weight of the seen lean with the eyes closed (1 = vision's weight fully reassigned), dimensionless",
@@ -173,16 +176,18 @@ void for_each_field(F&& f) {
     "weight of the seen angular velocity with the eyes closed (1 = vision's weight fully reassigned), dimensionless",
     Range{0.0, 1.0, true, false});
   f("tremor_amplitude", &Params::tremor_amplitude, "amplitude A of the rest-tremor torque A sin(2 pi f t + phi_0), N m",
-    nonnegative);
+    Range{0.0, 1000.0});
   f("tremor_frequency", &Params::tremor_frequency, "frequency f of the rest-tremor torque, Hz", Range{0.0, 50.0, true, false});
-  f("dt", &Params::dt, "RK4 integration step, s", Range{0.0, 1.0, true, false});
+  // RK4 resolves the body's time scales (about 0.5 s) and the muscle's (tens of ms) below 0.1 s.
+  f("dt", &Params::dt, "RK4 integration step, s", Range{0.0, 0.1, true, false});
   f("theta_max", &Params::theta_max, "termination lean |theta|, rad", Range{0.0, kPi / 2, true, false});
   f("max_steps", &Params::max_steps, "truncation after this many steps, steps", Range{1.0, 2147483647.0});
-  f("w_theta", &Params::w_theta, "reward weight on theta^2, 1/rad^2", nonnegative);
-  f("w_omega", &Params::w_omega, "reward weight on omega^2, s^2/rad^2", nonnegative);
-  f("w_tau", &Params::w_tau, "reward weight on (tau_nc/tau_max)^2, dimensionless", nonnegative);
-  f("theta0_max", &Params::theta0_max, "reset draws theta_0 ~ U(-theta0_max, theta0_max), rad", nonnegative);
-  f("omega0_max", &Params::omega0_max, "reset draws omega_0 ~ U(-omega0_max, omega0_max), rad/s", nonnegative);
+  f("w_theta", &Params::w_theta, "reward weight on theta^2, 1/rad^2", Range{0.0, 1e4});
+  f("w_omega", &Params::w_omega, "reward weight on omega^2, s^2/rad^2", Range{0.0, 1e4});
+  f("w_tau", &Params::w_tau, "reward weight on (tau_nc/tau_max)^2, dimensionless", Range{0.0, 1e4});
+  // Below theta_max (validate); 10 rad/s at the start would carry any body past the fall.
+  f("theta0_max", &Params::theta0_max, "reset draws theta_0 ~ U(-theta0_max, theta0_max), rad", Range{0.0, kPi / 2});
+  f("omega0_max", &Params::omega0_max, "reset draws omega_0 ~ U(-omega0_max, omega0_max), rad/s", Range{0.0, 10.0});
   f("observe_torque", &Params::observe_torque,
     "append the previous applied torque tau(t-1), N m, to the observation (the muscle's own state: not delayed)",
     flag);
@@ -190,25 +195,27 @@ void for_each_field(F&& f) {
     "append the last d actions a(t-d) .. a(t-1), dimensionless, to the observation (efference copy)", flag);
   f("ml_axis", &Params::ml_axis,
     "add the medio-lateral axis (a second, decoupled pendulum): 2 actions, observation [AP, ML]", flag);
-  f("ml_damping", &Params::ml_damping, "passive medio-lateral damping b_ml, N m s/rad", nonnegative);
-  f("ml_stiffness", &Params::ml_stiffness, "passive medio-lateral stiffness k_ml, N m/rad", nonnegative);
-  f("ml_tau_max", &Params::ml_tau_max, "medio-lateral controller torque at action +-1, N m", positive);
+  // The ML axis: its AP field's range.
+  f("ml_damping", &Params::ml_damping, "passive medio-lateral damping b_ml, N m s/rad", Range{0.0, 1e4});
+  f("ml_stiffness", &Params::ml_stiffness, "passive medio-lateral stiffness k_ml, N m/rad", Range{0.0, 1e5});
+  f("ml_tau_max", &Params::ml_tau_max, "medio-lateral controller torque at action +-1, N m",
+    Range{0.0, 1e4, true, false});
   f("ml_noise_amplitude", &Params::ml_noise_amplitude, "medio-lateral motor noise standard deviation c_ml, N m",
-    nonnegative);
+    Range{0.0, 1000.0});
   f("ml_slow_disturbance", &Params::ml_slow_disturbance,
-    "standard deviation of the medio-lateral slow disturbance torque, N m", nonnegative);
+    "standard deviation of the medio-lateral slow disturbance torque, N m", Range{0.0, 1000.0});
   f("ml_slow_time_constant", &Params::ml_slow_time_constant,
-    "correlation time of the medio-lateral slow disturbance, s", Range{0.0, 1e6, true, false});
+    "correlation time of the medio-lateral slow disturbance, s", Range{0.0, 1e4, true, false});
   f("ml_sensory_noise_theta", &Params::ml_sensory_noise_theta,
-    "standard deviation of the noise on the seen medio-lateral lean, rad", nonnegative);
+    "standard deviation of the noise on the seen medio-lateral lean, rad", Range{0.0, 1.0});
   f("ml_sensory_noise_omega", &Params::ml_sensory_noise_omega,
-    "standard deviation of the noise on the seen medio-lateral angular velocity, rad/s", nonnegative);
+    "standard deviation of the noise on the seen medio-lateral angular velocity, rad/s", Range{0.0, 10.0});
   f("ml_theta_max", &Params::ml_theta_max, "termination medio-lateral lean |theta_ml|, rad",
     Range{0.0, kPi / 2, true, false});
   f("ml_theta0_max", &Params::ml_theta0_max, "reset draws theta_ml,0 ~ U(-ml_theta0_max, ml_theta0_max), rad",
-    nonnegative);
+    Range{0.0, kPi / 2});
   f("ml_omega0_max", &Params::ml_omega0_max, "reset draws omega_ml,0 ~ U(-ml_omega0_max, ml_omega0_max), rad/s",
-    nonnegative);
+    Range{0.0, 10.0});
 }
 
 // The ML axis's fields and the AP fields they stand for in Params::ml_params(), in pairs.

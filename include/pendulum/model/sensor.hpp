@@ -3,11 +3,9 @@
 // where s_theta, s_omega are the non-visual channel's noise fused with the visual channel's by
 // inverse variance while the eyes are open (Params::seen_noise), and g = 1 with the eyes open,
 // g = eyes_closed_weight_* with them closed: the weight left to the non-visual channel when
-// vision's is only partly reassigned (Peterka 2002's sensory reweighting; README "Eyes open and
-// eyes closed"). With a correlation time T_s
+// vision's is only partly reassigned (Peterka 2002's sensory reweighting). With a correlation time T_s
 // the noise is coloured, a slowly drifting estimate with the same SD:
-//   eta(t) = r eta(t-1) + sqrt(1 - r^2) zeta(t),  r = exp(-dt / T_s),  eta stationary at reset
-// (README "Eyes open and eyes closed"),
+//   eta(t) = r eta(t-1) + sqrt(1 - r^2) zeta(t),  r = exp(-dt / T_s),  eta stationary at reset,
 // with the reset state seen until d steps have passed, and, as options, the previous applied
 // torque tau(t-1) and the efference copy a(t-d) .. a(t-1) appended. tau(t-1) is the muscle's
 // own state, not a sensed one, so it is not delayed: with a delay it tells the controller

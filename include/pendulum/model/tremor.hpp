@@ -1,4 +1,4 @@
-// The rest-tremor torque, README "The model beyond the spec: vision and tremor":
+// The rest-tremor torque of Parkinson's disease:
 //   tau_tremor(t) = A sin(phi(t)),   phi(t) = phi_0 + 2 pi f t,   phi_0 ~ U(0, 2 pi) at reset
 // added to the noisy torque before the muscle filter, as the tremor is a central oscillation
 // that drives the muscles (4-6 Hz in Parkinson's disease, Jankovic 2008).
