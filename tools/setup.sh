@@ -33,7 +33,7 @@ deps_hash=$(cat pyproject.toml tools/setup.sh | sha256sum | cut -c1-16)
 if [ "$(cat "$stamp" 2>/dev/null)" != "$deps_hash" ]; then
   log "installing Python dependencies into .venv"
   pip install --upgrade pip
-  pip install "scikit-build-core>=0.10" "pybind11>=2.10" numpy scipy gymnasium matplotlib imageio pytest
+  pip install "scikit-build-core>=0.10" "pybind11>=2.10" numpy scipy gymnasium matplotlib imageio pytest pytest-xdist
   echo "$deps_hash" > "$stamp"
 fi
 trainer=${PENDULUM_TRAINER:-1}

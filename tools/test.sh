@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# Set up everything, then run every test: Catch2 under ctest, and pytest.
+# Set up everything, then run every test: the C++ tests under ctest, then pytest (the Python
+# package, and the trainer end to end) on both cores; Ray's tests share one worker.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 tools/setup.sh
-(cd build && ctest --output-on-failure)
-.venv/bin/python -m pytest
+jobs=$(nproc)
+(cd build && ctest --output-on-failure -j "$jobs")
+.venv/bin/python -m pytest -n "$jobs" --dist loadgroup

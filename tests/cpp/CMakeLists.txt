@@ -38,8 +38,5 @@ if(PENDULUM_BUILD_TRAINER)
   set_target_properties(trainer_torch_tests PROPERTIES BUILD_RPATH "${PENDULUM_TORCH_RPATH}")
   catch_discover_tests(trainer_torch_tests)
 
-  # The train executable end to end: smoke run, determinism, kill and resume, bad input.
-  add_test(NAME trainer_cli
-           COMMAND "${PENDULUM_PYTHON}" -m pytest -q -p no:cacheprovider "${PROJECT_SOURCE_DIR}/tests/trainer"
-                   --train "$<TARGET_FILE:train>")
+  # The train executable end to end is tested by pytest (tests/trainer), with the Python package.
 endif()

@@ -2,6 +2,16 @@ import pathlib
 
 import pytest
 
+# Tests that start Ray run on one xdist worker, one after another: two local Ray clusters at once
+# on a 2-core machine would compete for the same cores and temp folder.
+RAY_MODULES = ("test_sweep.py", "test_fit.py")
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        if item.path.name in RAY_MODULES:
+            item.add_marker(pytest.mark.xdist_group("ray"))
+
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 DATA = ROOT.parent / "shared" / "data"
 

@@ -13,6 +13,8 @@ import pendulum_core as pc
 from pendulum_core.studies import parkinson
 from pendulum_core.analysis import sway
 from pendulum_core.analysis.data import load_hbedb_metadata
+from pendulum_core.experiments.configs import load_config
+from pendulum_core.paths import study_config
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 
@@ -33,7 +35,7 @@ def test_band_power_of_a_sine_is_half_its_squared_amplitude():
 
 def test_the_tremor_preset_puts_a_peak_at_its_frequency_into_the_cop():
     p = pc.make_params(preset="parkinson_tremor")
-    cfg = json.loads((ROOT / "configs" / "parkinson_tremor.json").read_text())
+    cfg = load_config(study_config("parkinson", "parkinson_tremor.json"))
     ctl = pc.ClassicalController.relative(p, cfg["train"]["reference_kp"], cfg["train"]["reference_kd"])
     tr = pc.simulate(p, policy=ctl, duration=65.0, seed=3)
     assert not tr.terminated

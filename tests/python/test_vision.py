@@ -13,6 +13,8 @@ from pendulum_core.analysis import distance as dist
 from pendulum_core.experiments import fit
 from pendulum_core.analysis import romberg as vision
 from pendulum_core.experiments import protocol
+from pendulum_core.experiments.configs import load_config
+from pendulum_core.paths import study_config
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 
@@ -60,7 +62,7 @@ def test_the_presets_romberg_quotients_lie_within_peoples_interquartile_range(sh
     # The presets differ only in the eyes.
     assert {k: v for k, v in pc.params_to_dict(open_p).items() if k != "eyes_closed"} == \
            {k: v for k, v in pc.params_to_dict(closed_p).items() if k != "eyes_closed"}
-    cfg = json.loads((ROOT / "configs" / "eyes_open.json").read_text())
+    cfg = load_config(study_config("vision", "eyes_open.json"))
     profiles = {}
     for name, p in (("open", open_p), ("closed", closed_p)):
         ctl = pc.ClassicalController.relative(p, cfg["train"]["reference_kp"], cfg["train"]["reference_kd"])

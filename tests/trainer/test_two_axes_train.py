@@ -1,4 +1,4 @@
-"""The trainer on the two-axis model (README "Two axes"): configs/default_2d.json trains end to
+"""The trainer on the two-axis model: configs/studies/two_axes/default_2d.json trains end to
 end on a tiny budget; the actor takes both axes' observations, gives two actions, is odd per
 axis, and runs in simulate; resume reproduces the run."""
 
@@ -15,7 +15,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 
 def tiny_2d(tmp_path, **train):
-    cfg = json.loads((ROOT / "configs" / "default_2d.json").read_text())
+    cfg = json.loads((ROOT / "configs" / "studies" / "two_axes" / "default_2d.json").read_text())
     for section, values in SHORT.items():
         cfg.setdefault(section, {}).update(values)
     cfg["train"].update({"total_steps": 1500, "learning_starts": 500, "eval_every": 500, **train})

@@ -24,6 +24,8 @@ import time
 import numpy as np
 
 import pendulum_core as pc
+from pendulum_core.experiments.configs import resolve
+from pendulum_core.experiments.runs import reference_controller
 
 
 class PurePythonStance:
@@ -203,8 +205,7 @@ def two_axes(args) -> None:
     for name, (one, two) in cases.items():
         for axes, values in (("1-D", one), ("2-D", two)):
             p = pc.make_params(**values, max_steps=10**9)
-            gains = (1.549, 0.5254) if name == "young_adult" else pc.model.simulation.PD_REFERENCE_GAINS
-            ctl = pc.ClassicalController.relative(p, *gains, 0.0, *((*gains,) if p.ml_axis else (None, None)))
+            ctl = reference_controller(resolve({"env": values}), p)  # the preset's fitted gains, else the PD's
             batch = pc.BatchEnvironment(p, num_envs=args.num_envs, seed=0)
             zeros = np.zeros((args.num_envs, p.action_dim)) if p.ml_axis else np.zeros(args.num_envs)
 

@@ -45,7 +45,7 @@ from ..model.params import param_names, params_from_dict
 from .runs import reference_controller
 from ..model.simulation import PD_REFERENCE_GAINS
 from ..paths import CONFIGS, DATA, RUNS
-from . import protocol, trainer
+from . import configs, protocol, trainer
 
 FALL_PENALTY = 100.0
 GAINS = ("kp", "kd", "ki")  # classical gains, units of m g l
@@ -449,13 +449,12 @@ def write_history(path: pathlib.Path, history: list[dict]) -> None:
 
 
 def _load_base(path: str) -> dict:
-    p = pathlib.Path(path)
-    if not p.is_file():
+    if not pathlib.Path(path).is_file():
         raise ValueError(f"--base {path}: no such config file")
     try:
-        cfg = json.loads(p.read_text())
-    except json.JSONDecodeError as e:
-        raise ValueError(f"--base {path}: not valid JSON ({e})") from None
+        cfg = configs.load_config(path)  # its recipe and its preset's controller gains in place
+    except ValueError as e:
+        raise ValueError(f"--base {path}: {e}") from None
     params_from_dict(cfg.get("env", {}))  # fails early, naming the key
     return cfg
 

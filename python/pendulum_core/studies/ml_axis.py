@@ -25,9 +25,9 @@ from scipy import optimize
 
 from ..analysis import distance as dist
 from ..experiments import protocol
-from ..model.params import make_params
+from ..model.params import load_preset, make_params, preset_controller
 from ..model.simulation import ClassicalController
-from ..paths import CONFIGS, DATA, RUNS
+from ..paths import DATA, RUNS
 
 # name: (low, high): the ML model fields, then the classical gains (units of m g l)
 FREE = {
@@ -40,6 +40,7 @@ FREE = {
     "kd_ml": (0.05, 2.0),
 }
 FALL = 1e3
+AP_PRESET = "young_adult"  # the AP axis, and the gains its classical controller was fitted with
 # ML terms held, not fitted: the same sensory noise as the AP axis's (set in main); the AP axis's
 # torque scale (300 N m at action 1: the learned controller's action scale, never reached
 # standing); a fall when the COM leaves half of an assumed 25 cm stance width (atan(0.125 / 1.1)
@@ -76,9 +77,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", default=str(RUNS / "studies" / "two-axes-fit"))
     args = ap.parse_args(argv)
 
-    preset = json.loads((CONFIGS / "presets" / "young_adult.json").read_text())["env"]
-    base = {"preset": "young_adult", **FIXED_ML, "ml_sensory_noise_theta": preset["sensory_noise_theta"],
-            "ml_sensory_noise_omega": preset["sensory_noise_omega"], "_kp": 1.549, "_kd": 0.5254}
+    preset, gains = load_preset(AP_PRESET), preset_controller(AP_PRESET)
+    base = {"preset": AP_PRESET, **FIXED_ML, "ml_sensory_noise_theta": preset["sensory_noise_theta"],
+            "ml_sensory_noise_omega": preset["sensory_noise_omega"], "_kp": gains["kp"], "_kd": gains["kd"]}
     target = dist.group_target(args.data, age_group=args.group, axis="ml")
     seeds = range(1, args.runs + 1)
     names = list(FREE)
@@ -100,7 +101,7 @@ def main(argv: list[str] | None = None) -> int:
     # The first start: the AP axis's own values mapped to ML (k, b, noise, slow disturbance, gains).
     ap_like = {"ml_stiffness": preset["stiffness"], "ml_damping": preset["damping"],
                "ml_noise_amplitude": preset["noise_amplitude"], "ml_slow_disturbance": preset["slow_disturbance"] / 2,
-               "ml_slow_time_constant": preset["slow_time_constant"], "kp_ml": 1.549, "kd_ml": 0.5254}
+               "ml_slow_time_constant": preset["slow_time_constant"], "kp_ml": gains["kp"], "kd_ml": gains["kd"]}
     starts = [np.array([(np.log(ap_like[n]) - lo[i]) / (hi[i] - lo[i]) for i, n in enumerate(names)])]
     # The others: around it (random starts far from a stable controller fall, a flat plateau).
     starts += [np.clip(starts[0] + rng.normal(0.0, 0.15, len(names)), 0.0, 1.0) for _ in range(args.starts - 1)]
@@ -113,7 +114,7 @@ def main(argv: list[str] | None = None) -> int:
         if best is None or res.fun < best.fun:
             best = res
     values = values_of(best.x)
-    d, model = score(values, {**env_base, "_kp": 1.549, "_kd": 0.5254}, target.profile, seeds, args.seconds)
+    d, model = score(values, {**env_base, "_kp": gains["kp"], "_kd": gains["kd"]}, target.profile, seeds, args.seconds)
     result_env = {**{k: v for k, v in env_base.items() if k != "preset"}, "ml_axis": True,
                   **{k: round(v, 4) for k, v in values.items() if k.startswith("ml_")}}
     out = pathlib.Path(args.out)

@@ -25,6 +25,7 @@ from ..analysis import plots, sway
 from ..analysis.data import HbedbTable, load_hbedb_metadata
 from ..analysis.reference import MEASURES
 from ..experiments import protocol
+from ..experiments.configs import load_config
 from ..experiments.runs import load_run, reference_controller
 from ..experiments.sweep import done_point_dirs
 from ..model.params import params_from_dict
@@ -153,7 +154,7 @@ def measure(trajectories) -> dict[str, float] | None:
     standing = [t for t in trajectories if not t.terminated]
     if not standing:
         return None
-    values = dict(model_sway(standing).values)
+    values = dict(protocol.model_sway(standing).values)
     extra = [band_measures(protocol.cop_mm(t), t.fs) for t in standing]
     values.update({k: float(np.mean([e[k] for e in extra])) for k in extra[0]})
     return values
@@ -187,7 +188,7 @@ def main(argv: list[str] | None = None) -> int:
     log = lambda msg: print(f"[parkinson] {msg}", file=sys.stderr, flush=True)  # noqa: E731
     results, spectra = {}, {}
     for label, name in CONDITIONS.items():
-        config = json.loads(_config_path(name).read_text())
+        config = load_config(_config_path(name))
         values, runs = classical(config, spec)
         if values is None:
             raise SystemExit(f"error: the classical controller of {_config_path(name)} fell in every run")

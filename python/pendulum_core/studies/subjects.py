@@ -17,6 +17,7 @@ import time
 
 from ..analysis import distance as dist
 from ..experiments import cluster, fit, trainer
+from ..experiments.configs import load_config
 from ..paths import DATA, RUNS, study_config
 
 
@@ -40,7 +41,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--address", default=None)
     args = ap.parse_args(argv)
     out = pathlib.Path(args.out)
-    base = json.loads(pathlib.Path(args.base).read_text())
+    base = load_config(args.base)
     free = fit.CLASSICAL_FREE if args.controller == "classical" else fit.LEARNED_FREE
     if args.free:
         free = tuple(fit.parse_free(f) for f in args.free)

@@ -22,6 +22,7 @@ from ..analysis import plots
 from ..analysis import population as two_axes
 from ..analysis.data import load_hbedb_metadata, load_hbedb_trial
 from ..experiments import protocol
+from ..experiments.configs import load_config
 from ..experiments.runs import reference_controller
 from ..model.params import make_params, params_from_dict
 from ..paths import DATA, RUNS, study_config
@@ -59,7 +60,7 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     table = load_hbedb_metadata(pathlib.Path(args.data) / "hbedb" / "BDSinfoCOP.txt")
     p = make_params(preset=args.preset)
-    controllers = {"classical": reference_controller(json.loads(pathlib.Path(args.config).read_text()), p)}
+    controllers = {"classical": reference_controller(load_config(args.config), p)}
     if args.run:
         run = pathlib.Path(args.run)
         p = params_from_dict(json.loads((run / "config.json").read_text())["env"])

@@ -31,6 +31,7 @@ from ..analysis import distance as dist
 from ..analysis import plots, romberg
 from ..analysis.reference import MEASURES
 from ..experiments import protocol
+from ..experiments.configs import load_config
 from ..experiments.runs import load_run, reference_controller
 from ..experiments.sweep import done_point_dirs
 from ..model.params import params_from_dict
@@ -130,7 +131,7 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f"--weight-scan {args.weight_scan!r}: each eyes_closed_weight_omega must be in (0, 1]")
     if args.runs < 1 or sets < 1 or scan_runs < 1:
         ap.error("--runs, --sets and --scan-runs must be at least 1")
-    cfg = json.loads(pathlib.Path(args.config).read_text())
+    cfg = load_config(args.config)
     seeds = range(args.seed_start, args.seed_start + args.runs)
     print(f"[vision] {args.config}: {args.runs} runs of {args.seconds:g} s per condition", file=sys.stderr)
     profiles = {closed: model_profile(cfg, eyes_closed=closed, seeds=seeds, seconds=args.seconds)
