@@ -31,13 +31,14 @@ def f50(x, fs):
 
 
 def chatter(params, actor, seeds=range(100, 103)):
-    """Median frequency (Hz) of tau_nc and of raw COP over 60 s runs, after 5 s."""
+    """Median frequency (Hz) of tau_nc and of raw COP over 60 s runs, after the protocol's transient."""
     tau, cop = [], []
     for s in seeds:
         tr = pc.simulate(params, policy=actor, duration=60, seed=s)
         if not tr.terminated:
-            tau.append(f50(tr.tau_nc[500:], tr.fs))
-            cop.append(f50(tr.cop[500:], tr.fs))
+            k0 = int(round(protocol.T_SKIP_S * tr.fs))
+            tau.append(f50(tr.tau_nc[k0:], tr.fs))
+            cop.append(f50(tr.cop[k0:], tr.fs))
     return (float(np.median(tau)), float(np.median(cop))) if tau else (float("nan"),) * 2
 
 

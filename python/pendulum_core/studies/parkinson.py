@@ -137,7 +137,7 @@ def parkinson_subjects(table: HbedbTable) -> list[int]:
 
 
 CONDITIONS = {"healthy": "default", "parkinson": "parkinson", "parkinson + tremor": "parkinson_tremor"}
-REPORT_MEASURES = ("ap_rms_mm", "ap_mean_velocity_mm_s", "ap_f50_hz", "ap_f95_hz", "mean_frequency_hz",
+REPORT_MEASURES = (*protocol.REQUIRED_MEASURES, "mean_frequency_hz",
                    "ap_power_0_0.5hz_mm2", "ap_tremor_band_fraction")
 LABELS = {**{k: f"{v[0]} ({v[1]})" for k, v in MEASURES.items()},
           "mean_frequency_hz": "AP mean frequency, dataset's way (Hz)",
@@ -224,8 +224,10 @@ def main(argv: list[str] | None = None) -> int:
             lines.append(f"| {LABELS[m]} | {v[0]:.3g} | {v[1]:.3g} | {v[2]:.3g} | {ratio('parkinson', c, m):.2f} | "
                          f"{ratio('parkinson + tremor', c, m):.2f} |")
         lines.append("")
-    fallen = {l: sum(v is None for v in results[l].get("learned_per_seed", {}).values()) for l in results}
-    lines += [f"Learned seeds that fell (of 5): {', '.join(f'{l} {n}' for l, n in fallen.items())}.", ""]
+    if "learned" in controllers:
+        fallen = {l: (sum(v is None for v in results[l]["learned_per_seed"].values()), len(results[l]["learned_per_seed"]))
+                  for l in results}
+        lines += [f"Learned seeds that fell: {', '.join(f'{l} {n} of {k}' for l, (n, k) in fallen.items())}.", ""]
 
     lines += ["## Published directions of change", "",
               "| measure | published | source | " + " | ".join(f"{c} reproduces" for c in controllers) + " |",
