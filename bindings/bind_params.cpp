@@ -24,6 +24,14 @@ void bind_params(py::module_& m) {
                                "observation length of one axis (where the ML observation starts)");
   params.def_property_readonly("action_dim", &Params::action_dim, "actions per step: 1, or 2 with the ML axis");
   params.def("ml_params", &Params::ml_params, "The ML axis as a one-axis model of its own.");
+  params.def("observation_layout", [](const Params& p) {
+    py::list out;
+    for_each_observation_entry(p, [&](const ObservationEntry& e) {
+      out.append(py::make_tuple(e.name(), e.quantity_name(), e.axis, e.lag));
+    });
+    return out;
+  }, "[(name, quantity, axis, lag)] of every observation entry, in order: quantity theta (rad), omega (rad/s), "
+     "tau (N m) or action (in [-1, 1], taken lag steps ago); axis 0 (AP) or 1 (ML).");
   params.def_property_readonly("noise_dim", [](const Params& p) { return Model(p).noise_dim(); },
                                "standard-normal draws per step");
   params.def("__copy__", [](const Params& p) { return Params(p); });

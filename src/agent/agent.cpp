@@ -18,6 +18,17 @@ std::vector<torch::Tensor> state_tensors(const MlpNet& net) {
   return out;
 }
 
+// The input scale of an observation entry that holds quantity q.
+double obs_scale(const AgentConfig& a, pendulum::ObservationEntry::Quantity q) {
+  switch (q) {
+    case pendulum::ObservationEntry::lean: return a.obs_scale_theta;
+    case pendulum::ObservationEntry::angular_velocity: return a.obs_scale_omega;
+    case pendulum::ObservationEntry::torque: return a.obs_scale_tau;
+    case pendulum::ObservationEntry::action: return a.obs_scale_action;
+  }
+  return 1.0;
+}
+
 // Scales gradients to a total L2 norm of at most max_norm, as torch.nn.utils.clip_grad_norm_.
 void clip_grad_norm(std::vector<torch::Tensor>& grads, double max_norm) {
   const double total = at::stack(at::_foreach_norm(grads, 2)).norm().item<double>();
@@ -33,12 +44,12 @@ Agent::Agent(const Config& config, int obs_dim)
       actor_dim_(obs_dim),
       action_dim_(config.env.action_dim()),
       td3_(cfg_.algorithm == "td3") {
-  // The observation's layout (pendulum::SensoryChannel): theta, omega [, tau(t-1)] [, a(t-d) .. a(t-1)],
-  // once per axis (the ML axis's after the AP axis's, with the same scales).
-  std::vector<float> scale{static_cast<float>(cfg_.obs_scale_theta), static_cast<float>(cfg_.obs_scale_omega)};
-  if (config.env.observe_torque) scale.push_back(static_cast<float>(cfg_.obs_scale_tau));
-  if (config.env.observe_efference) scale.resize(scale.size() + config.env.delay_steps(), static_cast<float>(cfg_.obs_scale_action));
-  if (action_dim_ == 2) scale.insert(scale.end(), scale.begin(), scale.end());
+  // One input scale per observation entry (pendulum::for_each_observation_entry), by what it
+  // holds; both axes take the same scales.
+  std::vector<float> scale;
+  pendulum::for_each_observation_entry(config.env, [&](const pendulum::ObservationEntry& e) {
+    scale.push_back(static_cast<float>(obs_scale(cfg_, e.quantity)));
+  });
   const int mirror_dim = static_cast<int>(scale.size());  // the context (already in [-1, 1]) is not mirrored
   scale.resize(scale.size() + config.context.fields.size(), 1.0f);
   if (static_cast<int>(scale.size()) != obs_dim) {

@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <numeric>
+#include <string>
 #include <vector>
 
 #include "pendulum/environment.hpp"
@@ -171,6 +172,33 @@ TEST_CASE("the efference copy appends the last d clipped actions, oldest first",
       CHECK(o[3 + i] == (j >= 0 ? sent[j] : 0.0));
     }
   }
+}
+
+TEST_CASE("the observation layout names every entry the model writes, in its order", "[sensor]") {
+  Params p;
+  p.sensory_delay = 0.03;
+  p.observe_efference = true;
+  p.observe_torque = true;
+  p.ml_axis = true;
+  std::vector<std::string> names;
+  for_each_observation_entry(p, [&](const ObservationEntry& e) { names.push_back(e.name()); });
+  CHECK(names == std::vector<std::string>{"theta", "omega", "tau(t-1)", "a(t-3)", "a(t-2)", "a(t-1)", "theta_ml",
+                                          "omega_ml", "tau_ml(t-1)", "a_ml(t-3)", "a_ml(t-2)", "a_ml(t-1)"});
+  CHECK(Model(p).observation_dim() == static_cast<int>(names.size()));
+  CHECK(p.axis_observation_dim() == 6);
+  // Each entry holds what its name says: the true state without noise or delay at a reset.
+  p.sensory_delay = 0.0;
+  Environment env(p, 3);
+  const auto& o = env.observation();
+  int k = 0;
+  for_each_observation_entry(p, [&](const ObservationEntry& e) {
+    const State& s = e.axis == 0 ? env.state() : env.state().ml[0];
+    const double expected = e.quantity == ObservationEntry::lean ? s.theta
+                            : e.quantity == ObservationEntry::angular_velocity ? s.omega
+                                                                               : s.tau;
+    CHECK(o[k++] == expected);
+  });
+  CHECK(k == static_cast<int>(o.size()));
 }
 
 TEST_CASE("the classical controller's integral term sums the seen lean", "[sensor]") {

@@ -92,16 +92,78 @@ struct Params {
   }
   // Sensory delay d, steps.
   int delay_steps() const { return static_cast<int>(std::lround(sensory_delay / dt)); }
-  // Observation length of one axis: [theta, omega] [, tau(t-1)] [, a(t-d) .. a(t-1)].
-  int axis_observation_dim() const { return 2 + (observe_torque ? 1 : 0) + (observe_efference ? delay_steps() : 0); }
-  // Observation length: one axis's, or the AP axis's followed by the ML axis's.
-  int observation_dim() const { return (ml_axis ? 2 : 1) * axis_observation_dim(); }
+  // Observation length of one axis, and of the whole observation (observation_layout, below).
+  int axis_observation_dim() const;
+  int observation_dim() const;
   // Actions per step: the AP torque [, the ML torque].
   int action_dim() const { return ml_axis ? 2 : 1; }
   // The ML axis as a one-axis model of its own: these parameters with the ML fields in place of
   // the AP ones (and no tremor: the rest tremor is an AP term).
   Params ml_params() const;
 };
+
+// ---- The observation's layout ----------------------------------------------------------
+
+// One entry of the observation: what it holds, for which axis, and for an efference-copy
+// entry how many steps back the action was taken.
+struct ObservationEntry {
+  enum Quantity {
+    lean,              // seen theta, rad
+    angular_velocity,  // seen omega, rad/s
+    torque,            // applied torque tau(t-1), N m (observe_torque)
+    action,            // efference copy a(t - lag), in [-1, 1] (observe_efference)
+  };
+  Quantity quantity;
+  int axis;     // 0: AP, 1: ML
+  int lag = 0;  // action entries: steps back, d .. 1; 0 otherwise
+
+  // "theta", "omega", "tau(t-1)", "a(t-3)"; the ML axis's with _ml: "theta_ml", "a_ml(t-3)".
+  std::string name() const {
+    const std::string ml = axis == 1 ? "_ml" : "";
+    switch (quantity) {
+      case lean: return "theta" + ml;
+      case angular_velocity: return "omega" + ml;
+      case torque: return "tau" + ml + "(t-1)";
+      case action: return "a" + ml + "(t-" + std::to_string(lag) + ")";
+    }
+    return "";
+  }
+  // "theta", "omega", "tau" or "action".
+  const char* quantity_name() const {
+    static constexpr const char* names[] = {"theta", "omega", "tau", "action"};
+    return names[quantity];
+  }
+};
+
+// Calls f(ObservationEntry) for every entry of p's observation, in the order the model writes
+// them (SensoryChannel::observe): per axis theta, omega [, tau(t-1)] [, a(t-d) .. a(t-1)], the
+// ML axis's after the AP axis's. The one statement of the layout: the observation's length,
+// the agent's input scales and Gymnasium's bounds all come from it.
+template <class F>
+void for_each_observation_entry(const Params& p, F&& f) {
+  const int axes = p.ml_axis ? 2 : 1;
+  for (int axis = 0; axis < axes; ++axis) {
+    f(ObservationEntry{ObservationEntry::lean, axis});
+    f(ObservationEntry{ObservationEntry::angular_velocity, axis});
+    if (p.observe_torque) f(ObservationEntry{ObservationEntry::torque, axis});
+    if (p.observe_efference) {
+      for (int lag = p.delay_steps(); lag >= 1; --lag) f(ObservationEntry{ObservationEntry::action, axis, lag});
+    }
+  }
+}
+
+inline int Params::axis_observation_dim() const {
+  int n = 0;
+  for_each_observation_entry(*this, [&](const ObservationEntry& e) { n += e.axis == 0 ? 1 : 0; });
+  return n;
+}
+inline int Params::observation_dim() const {
+  int n = 0;
+  for_each_observation_entry(*this, [&](const ObservationEntry&) { ++n; });
+  return n;
+}
+
+// ---- Fields, their descriptions and ranges --------------------------------------------------
 
 // A field's valid values: a closed or open interval, as validate() enforces it.
 struct Range {

@@ -32,6 +32,7 @@ struct SensoryChannel {
   double weight_omega;   // g_omega, dimensionless
   bool observe_torque;
   bool observe_efference;
+  int dim;               // values per observation (Params::axis_observation_dim)
 
   explicit SensoryChannel(const Params& p)
       : delay(p.delay_steps()),
@@ -42,9 +43,10 @@ struct SensoryChannel {
         weight_theta(p.eyes_closed ? p.eyes_closed_weight_theta : 1.0),
         weight_omega(p.eyes_closed ? p.eyes_closed_weight_omega : 1.0),
         observe_torque(p.observe_torque),
-        observe_efference(p.observe_efference) {}
+        observe_efference(p.observe_efference),
+        dim(p.axis_observation_dim()) {}
 
-  int observation_dim() const { return 2 + (observe_torque ? 1 : 0) + (observe_efference ? delay : 0); }
+  int observation_dim() const { return dim; }
 
   // Sizes the delay lines of s and fills them with its present state and zero actions: what
   // the controller sees right after a reset.
@@ -64,7 +66,7 @@ struct SensoryChannel {
     }
   }
 
-  // Writes observation_dim() values.
+  // Writes observation_dim() values, in the order of pendulum::for_each_observation_entry.
   void observe(const State& s, double* out) const {
     if (delay == 0) {
       out[0] = s.theta;

@@ -40,14 +40,9 @@ def _spaces(p: _core.Params) -> tuple[spaces.Box, spaces.Box]:
     # the thesis's nominal observation bound, not a limit of the dynamics.
     # With sensory noise the seen lean can exceed pi by the noise; with an efference copy the
     # extra entries are clipped actions in [-1, 1].
-    k = p.axis_observation_dim
-    high = np.full(p.observation_dim, np.inf)
-    high[0] = np.pi if p.sensory_noise_theta == 0 else np.inf
-    if p.ml_axis:
-        high[k] = np.pi if p.ml_sensory_noise_theta == 0 else np.inf
-    if p.observe_efference:
-        for start in range(0, p.observation_dim, k):  # each axis's efference copy ends its part
-            high[start + k - p.delay_steps:start + k] = 1.0
+    noise = (p.sensory_noise_theta, p.ml_sensory_noise_theta)  # per axis
+    high = np.array([np.pi if quantity == "theta" and noise[axis] == 0 else 1.0 if quantity == "action" else np.inf
+                     for _, quantity, axis, _ in p.observation_layout()])
     obs = spaces.Box(-high, high, dtype=np.float64)
     act = spaces.Box(-1.0, 1.0, shape=(p.action_dim,), dtype=np.float32)
     return obs, act
