@@ -35,14 +35,6 @@ EVAL = {"seeds": 2, "seconds": 15}
 
 
 @pytest.fixture(scope="session")
-def train_exe():
-    path = ROOT / "build" / "train"
-    if not path.is_file():
-        pytest.skip(f"train executable not built at {path} (PENDULUM_BUILD_TRAINER=ON)")
-    return path
-
-
-@pytest.fixture(scope="session")
 def ray_ok():
     pytest.importorskip("ray", reason="Ray is not installed (pip install -e '.[sweep]')")
 

@@ -280,7 +280,7 @@ def main(argv: list[str] | None = None) -> int:
     plots.spectra(spectra, band_hz=TREMOR_BAND_HZ, title="AP COP, classical controller"
                   ).savefig(out / "spectra.png", dpi=120)
     (out / "report.md").write_text("\n".join(lines))
-    (out / "json").write_text(json.dumps({
+    (out / "parkinson.json").write_text(json.dumps({
         "results": {l: {k: ({str(s): v for s, v in r.items()} if k == "learned_per_seed" else r)
                         for k, r in d.items()} for l, d in results.items()},
         "published": verdicts,
@@ -289,7 +289,7 @@ def main(argv: list[str] | None = None) -> int:
                                                       "n_group": s.n_group[(v, f)], "n_trials": s.n_trials[(v, f)]}
                                          for v, f in s.conditions}} for s in summaries]}, indent=2) + "\n")
     print("\n".join(lines))
-    log(f"wrote {out}/report.md, json, ratios.png, spectra.png")
+    log(f"wrote {out}/report.md, parkinson.json, ratios.png, spectra.png")
     return 0
 
 

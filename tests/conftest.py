@@ -1,3 +1,5 @@
+"""Shared by the Python tests and the trainer's end-to-end tests: the train executable."""
+
 import pathlib
 
 import pytest
@@ -11,7 +13,7 @@ def pytest_addoption(parser):
 def train_exe(request):
     path = request.config.getoption("--train")
     if path is None:
-        path = pathlib.Path(__file__).resolve().parents[2] / "build" / "train"
+        path = pathlib.Path(__file__).resolve().parents[1] / "build" / "train"
     path = pathlib.Path(path)
     if not path.is_file():
         pytest.skip(f"train executable not built at {path} (PENDULUM_BUILD_TRAINER=ON)")
