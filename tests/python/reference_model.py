@@ -49,7 +49,7 @@ def rk4_rollout(p, theta0, omega0, actions=None, xi=None, *, policy=None, n=None
         states.append((th, om))
         th_d, om_d = states[max(0, i - d)]
         y = [th_d + s_th * eta[0] if s_th > 0 else th_d, om_d + s_om * eta[1] if s_om > 0 else om_d]
-        if p.eyes_closed:  # the weights left to the non-visual channel (README "Eyes open and eyes closed")
+        if p.eyes_closed:  # the weights left to the non-visual channel (docs/model.md)
             y = [p.eyes_closed_weight_theta * y[0], p.eyes_closed_weight_omega * y[1]]
         if p.observe_torque:
             y.append(tau_prev)
@@ -87,7 +87,7 @@ def rk4_rollout(p, theta0, omega0, actions=None, xi=None, *, policy=None, n=None
     return out
 
 
-# The ML axis (README "Two axes"): a second pendulum of the same body with its own passive
+# The ML axis: a second pendulum of the same body with its own passive
 # stiffness and damping, torque limit, motor noise, slow disturbance, sensory noise and limits,
 # and no tremor; everything else shared. Written out here, not taken from the C++ ml_params().
 ML_FIELDS = {"damping": "ml_damping", "stiffness": "ml_stiffness", "tau_max": "ml_tau_max",

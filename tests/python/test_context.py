@@ -1,4 +1,4 @@
-"""Context policies (route (b) of issue 10): the context's normalised inputs, its draws, and the
+"""Context policies (domain randomisation with context): the context's normalised inputs, its draws, and the
 simulation of a context policy against a hand-built loop that feeds the actor obs + context."""
 
 import json

@@ -1,4 +1,4 @@
-"""The two-axis model (README "Two axes"): the ML axis off is the one-axis model bit for bit;
+"""The two-axis model: the ML axis off is the one-axis model bit for bit;
 on, it follows the numpy reference; its outputs, controller, Gymnasium env, the dataset's
 two-axis measures, the population comparison and the statokinesigram."""
 

@@ -53,9 +53,9 @@ def test_comparison_rules_on_hand_made_quotients():
 
 
 def test_the_presets_romberg_quotients_lie_within_peoples_interquartile_range(shared_data):
-    """Issue 11 part 1: the eyes-open/closed presets' quotients of AP RMS, mean velocity and F50
+    """The eyes-open/closed presets' quotients of AP RMS, mean velocity and F50
     have the data's direction and lie within its IQR, on runs that neither the fit nor the weight's
-    scan used (seeds 300001.., tools/vision_report.py's default)."""
+    scan used (seeds 300001.., the vision study's default)."""
     open_p = pc.make_params(preset="young_adult_eyes_open")
     closed_p = pc.make_params(preset="young_adult_eyes_closed")
     assert not open_p.eyes_closed and closed_p.eyes_closed

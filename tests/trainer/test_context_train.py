@@ -1,4 +1,4 @@
-"""Domain randomisation with context in build/train (route (b) of issue 10), and a fit whose
+"""Domain randomisation with context in build/train, and a fit whose
 candidates are only simulations of the resulting context policy."""
 
 import json

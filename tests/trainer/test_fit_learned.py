@@ -1,4 +1,4 @@
-"""A learned fit (route (a)): each candidate trains with build/train, then is scored like a
+"""A learned fit: each candidate trains with build/train, then is scored like a
 classical one."""
 
 import json

@@ -5,7 +5,7 @@ of the same model (shared/spec/model.md), all driven by the PD reference control
 Also the classical controller's closed-loop simulation on the delayed model, against the same
 loop in plain Python.
 
-With --two-axes: the one-axis model against the two-axis one (README "Two axes"), side by side,
+With --two-axes: the one-axis model against the two-axis one, side by side,
 each case on both: BatchEnvironment steps and 60 s simulate runs of the classical controller,
 on the thesis model and on the fitted young adult (young_adult / young_adult_2d).
 

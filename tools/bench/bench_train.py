@@ -5,7 +5,7 @@ env step, learning_starts 1000), the same environment through the Python binding
 side by side in one run. Needs the sb3 extra: pip install -e '.[sb3]'.
 
 With --two-axes (no SB3 needed): the trainer on the one-axis model against the two-axis one
-(README "Two axes"; env.ml_axis, two actions, the autograd path), side by side, for SB3's
+(env.ml_axis, two actions, the autograd path), side by side, for SB3's
 settings and for the default agent.
 
 Usage: python tools/bench_train.py [--steps 6000] [--train build/train] [--json out.json] [--two-axes]"""

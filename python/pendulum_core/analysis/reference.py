@@ -180,7 +180,7 @@ def reference_ranges(data_dir, age_group: str = "Young", vision: str = "Open",
 
 
 def builtin_reference(age_group: str = "Young", vision: str = "Open", surface: str = "Firm") -> ReferenceTable:
-    """The packaged table (tools/make_reference_table.py writes it from the data)."""
+    """The packaged table (python -m pendulum_core reference-table writes it from the data)."""
     tables = json.loads(BUILTIN.read_text())["tables"]
     for t in tables:
         if (t["age_group"], t["vision"], t["surface"]) == (age_group, vision, surface):

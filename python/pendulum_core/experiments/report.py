@@ -149,7 +149,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {e}", file=sys.stderr)
         return 2
     ref_note = (f"{reference.group}; {reference.provenance}" if args.data
-                else f"{reference.group}; the built-in table (tools/make_reference_table.py), {reference.provenance}")
+                else f"{reference.group}; the built-in table (python -m pendulum_core reference-table), {reference.provenance}")
     out = pathlib.Path(args.out) if args.out else run.path / "report"
     out.mkdir(parents=True, exist_ok=True)
     p = run.params

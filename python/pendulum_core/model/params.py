@@ -28,10 +28,10 @@ def _unknown(key: str, known, what: str = "model parameter") -> ValueError:
 
 
 def preset_dirs() -> list[pathlib.Path]:
-    """Where presets are looked for: $PENDULUM_PRESETS, the installed package's presets/, then
-    the source tree's configs/presets (an editable install)."""
+    """Where presets are looked for: $PENDULUM_PRESETS, then the source tree's configs/presets
+    (an editable install reads the trainer's own files), then the copy installed with the package."""
     dirs = [pathlib.Path(d) for d in os.environ.get("PENDULUM_PRESETS", "").split(os.pathsep) if d]
-    dirs += [pathlib.Path(__file__).resolve().parents[1] / "presets", CONFIGS / "presets"]
+    dirs += [CONFIGS / "presets", pathlib.Path(__file__).resolve().parents[1] / "presets"]
     return [d for d in dirs if d.is_dir()]
 
 
