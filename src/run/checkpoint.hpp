@@ -155,13 +155,7 @@ void visit_environment(V& v, const std::string& prefix, pendulum::Environment& e
 // A replay buffer's columns (in place: they hold the capacity, whatever the fill) and counters.
 template <class V>
 void visit_storage(V& v, const std::string& prefix, pendulum::TransitionStorage& st) {
-  v(prefix + "_obs", std::span(st.obs()));
-  v(prefix + "_next_obs", std::span(st.next_obs()));
-  v(prefix + "_action", std::span(st.action()));
-  v(prefix + "_reward", std::span(st.reward()));
-  v(prefix + "_terminated", std::span(st.terminated()));
-  v(prefix + "_truncated", std::span(st.truncated()));
-  v(prefix + "_discount", std::span(st.discount()));
+  st.for_each_column([&](const char* name, std::vector<float>& column, int) { v(prefix + "_" + name, std::span(column)); });
   std::int64_t size = static_cast<std::int64_t>(st.size()), position = static_cast<std::int64_t>(st.position());
   v(prefix + "_size", size);
   v(prefix + "_position", position);

@@ -20,12 +20,12 @@ TEST_CASE("ring buffer wraps around and overwrites the oldest", "[replay]") {
   CHECK(buf.storage().position() == 2);
   // Slots now hold transitions 4, 5, 2, 3.
   const std::vector<float> expected_reward{400, 500, 200, 300};
-  CHECK(buf.storage().reward() == expected_reward);
-  CHECK(buf.storage().obs()[0] == 4.0f);
-  CHECK(buf.storage().obs()[1] == -4.0f);
-  CHECK(buf.storage().next_obs()[2] == 6.0f);
-  CHECK(buf.storage().terminated() == std::vector<float>{0, 1, 0, 0});
-  CHECK(buf.storage().truncated() == std::vector<float>{1, 0, 0, 0});
+  CHECK(buf.storage().columns().reward == expected_reward);
+  CHECK(buf.storage().columns().obs[0] == 4.0f);
+  CHECK(buf.storage().columns().obs[1] == -4.0f);
+  CHECK(buf.storage().columns().next_obs[2] == 6.0f);
+  CHECK(buf.storage().columns().terminated == std::vector<float>{0, 1, 0, 0});
+  CHECK(buf.storage().columns().truncated == std::vector<float>{1, 0, 0, 0});
 }
 
 TEST_CASE("sampled batches are contiguous rows of whole transitions", "[replay]") {

@@ -13,26 +13,45 @@
 
 namespace pendulum {
 
-// A mini-batch. Row-major shapes: obs, next_obs [size, obs_dim]; action [size, action_dim];
-// reward, terminated, truncated, discount, weight [size]; index [size].
-struct TransitionBatch {
-  std::size_t size = 0;
+// The per-transition columns, row-major: obs, next_obs [n, obs_dim]; action [n, action_dim];
+// reward, terminated, truncated, discount [n]. for_each is the one list that sizes them, fills
+// them, gathers them into a batch and names them in checkpoints.
+struct TransitionColumns {
   std::vector<float> obs, action, reward, next_obs;
   std::vector<float> terminated;  // 1 where the episode ended by failure: no bootstrap
   std::vector<float> truncated;   // 1 where it ended by the time limit: still bootstrapped
   std::vector<float> discount;    // factor on the bootstrapped value, gamma^n for an n-step return
-  std::vector<float> weight;      // importance-sampling weight (1 for uniform replay)
+
+  // f(name, column of a, column of b, values per transition) for two sets of columns, in storage order.
+  template <class A, class B, class F>
+  static void zip(A& a, B& b, int obs_dim, int action_dim, F&& f) {
+    f("obs", a.obs, b.obs, obs_dim);
+    f("next_obs", a.next_obs, b.next_obs, obs_dim);
+    f("action", a.action, b.action, action_dim);
+    f("reward", a.reward, b.reward, 1);
+    f("terminated", a.terminated, b.terminated, 1);
+    f("truncated", a.truncated, b.truncated, 1);
+    f("discount", a.discount, b.discount, 1);
+  }
+  // f(name, column, values per transition).
+  template <class F>
+  void for_each(int obs_dim, int action_dim, F&& f) {
+    zip(*this, *this, obs_dim, action_dim, [&](const char* name, auto& c, auto&, int width) { f(name, c, width); });
+  }
+  void resize(std::size_t n, int obs_dim, int action_dim) {
+    for_each(obs_dim, action_dim, [&](const char*, std::vector<float>& c, int width) { c.resize(n * width); });
+  }
+};
+
+// A mini-batch: the columns of `size` transitions, with weight and index [size].
+struct TransitionBatch : TransitionColumns {
+  std::size_t size = 0;
+  std::vector<float> weight;        // importance-sampling weight (1 for uniform replay)
   std::vector<std::int64_t> index;  // storage slots, to update priorities after replay
 
   void resize(std::size_t n, int obs_dim, int action_dim) {
     size = n;
-    obs.resize(n * obs_dim);
-    next_obs.resize(n * obs_dim);
-    action.resize(n * action_dim);
-    reward.resize(n);
-    terminated.resize(n);
-    truncated.resize(n);
-    discount.resize(n);
+    TransitionColumns::resize(n, obs_dim, action_dim);
     weight.resize(n);
     index.resize(n);
   }
@@ -45,13 +64,7 @@ class TransitionStorage {
       : capacity_(capacity), obs_dim_(obs_dim), action_dim_(action_dim) {
     if (capacity == 0) throw std::invalid_argument("replay capacity must be >= 1");
     if (obs_dim < 1 || action_dim < 1) throw std::invalid_argument("obs_dim and action_dim must be >= 1");
-    obs_.resize(capacity * obs_dim);
-    next_obs_.resize(capacity * obs_dim);
-    action_.resize(capacity * action_dim);
-    reward_.resize(capacity);
-    terminated_.resize(capacity);
-    truncated_.resize(capacity);
-    discount_.resize(capacity);
+    columns_.resize(capacity, obs_dim, action_dim);
   }
 
   std::size_t capacity() const { return capacity_; }
@@ -64,13 +77,14 @@ class TransitionStorage {
   std::size_t add(const float* obs, const float* action, float reward, const float* next_obs, bool terminated,
                   bool truncated, float discount) {
     const std::size_t slot = position_;
-    std::copy_n(obs, obs_dim_, obs_.begin() + slot * obs_dim_);
-    std::copy_n(next_obs, obs_dim_, next_obs_.begin() + slot * obs_dim_);
-    std::copy_n(action, action_dim_, action_.begin() + slot * action_dim_);
-    reward_[slot] = reward;
-    terminated_[slot] = terminated ? 1.0f : 0.0f;
-    truncated_[slot] = truncated ? 1.0f : 0.0f;
-    discount_[slot] = discount;
+    auto& c = columns_;
+    std::copy_n(obs, obs_dim_, c.obs.begin() + slot * obs_dim_);
+    std::copy_n(next_obs, obs_dim_, c.next_obs.begin() + slot * obs_dim_);
+    std::copy_n(action, action_dim_, c.action.begin() + slot * action_dim_);
+    c.reward[slot] = reward;
+    c.terminated[slot] = terminated ? 1.0f : 0.0f;
+    c.truncated[slot] = truncated ? 1.0f : 0.0f;
+    c.discount[slot] = discount;
     position_ = (position_ + 1) % capacity_;
     size_ = std::min(size_ + 1, capacity_);
     return slot;
@@ -78,16 +92,13 @@ class TransitionStorage {
 
   // Copies the transitions at batch.index[0..n) into the batch's arrays.
   void gather(TransitionBatch& batch) const {
-    for (std::size_t j = 0; j < batch.size; ++j) {
-      const auto i = static_cast<std::size_t>(batch.index[j]);
-      std::copy_n(obs_.begin() + i * obs_dim_, obs_dim_, batch.obs.begin() + j * obs_dim_);
-      std::copy_n(next_obs_.begin() + i * obs_dim_, obs_dim_, batch.next_obs.begin() + j * obs_dim_);
-      std::copy_n(action_.begin() + i * action_dim_, action_dim_, batch.action.begin() + j * action_dim_);
-      batch.reward[j] = reward_[i];
-      batch.terminated[j] = terminated_[i];
-      batch.truncated[j] = truncated_[i];
-      batch.discount[j] = discount_[i];
-    }
+    TransitionColumns::zip(columns_, batch, obs_dim_, action_dim_,
+                           [&](const char*, const std::vector<float>& from, std::vector<float>& to, int width) {
+                             for (std::size_t j = 0; j < batch.size; ++j) {
+                               const auto i = static_cast<std::size_t>(batch.index[j]);
+                               std::copy_n(from.begin() + i * width, width, to.begin() + j * width);
+                             }
+                           });
   }
 
   void check_batch(std::size_t batch_size) const {
@@ -98,14 +109,12 @@ class TransitionStorage {
     }
   }
 
-  // Raw columns, for checkpoints. Restoring sets every column and the two counters.
-  std::vector<float>& obs() { return obs_; }
-  std::vector<float>& next_obs() { return next_obs_; }
-  std::vector<float>& action() { return action_; }
-  std::vector<float>& reward() { return reward_; }
-  std::vector<float>& terminated() { return terminated_; }
-  std::vector<float>& truncated() { return truncated_; }
-  std::vector<float>& discount() { return discount_; }
+  // Raw columns (each of capacity() rows), for checkpoints. Restoring sets every column and the
+  // two counters.
+  TransitionColumns& columns() { return columns_; }
+  const TransitionColumns& columns() const { return columns_; }
+  template <class F>
+  void for_each_column(F&& f) { columns_.for_each(obs_dim_, action_dim_, f); }
   void set_counters(std::size_t size, std::size_t position) {
     if (size > capacity_ || position >= capacity_) throw std::invalid_argument("replay counters out of range");
     size_ = size;
@@ -116,7 +125,7 @@ class TransitionStorage {
   std::size_t capacity_;
   int obs_dim_, action_dim_;
   std::size_t size_ = 0, position_ = 0;
-  std::vector<float> obs_, next_obs_, action_, reward_, terminated_, truncated_, discount_;
+  TransitionColumns columns_;
 };
 
 // Uniform sampling with replacement.
