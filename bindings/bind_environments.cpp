@@ -15,11 +15,11 @@ py::array_t<double> observation_array(const Observation& o) {
   return py::array_t<double>(static_cast<py::ssize_t>(o.size()), o.data());
 }
 
-// The signals of for_each_signal; the ML axis's only where the model has it.
-py::dict step_info(const StepOutcome& r, bool ml) {
+// The signals of for_each_signal on the model's axes.
+py::dict step_info(const StepOutcome& r, int axes) {
   py::dict info;
-  for_each_signal([&](const char* name, auto member, const char*, const char*) {
-    if (ml || !is_ml_name(name)) info[name] = r.*member;
+  for_each_signal([&](const char* name, int axis, SignalValue value, const char*, const char*) {
+    if (axis < axes) info[name] = value(r);
   });
   return info;
 }
@@ -29,11 +29,12 @@ py::dict step_info(const StepOutcome& r, bool ml) {
 void bind_environments(py::module_& m) {
   m.def("signal_fields", [] {
     py::list out;
-    for_each_signal([&](const char* name, auto, const char* unit, const char* doc) {
-      out.append(py::make_tuple(name, unit, doc));
+    for_each_signal([&](const char* name, int axis, SignalValue, const char* unit, const char* doc) {
+      out.append(py::make_tuple(name, unit, doc, axis));
     });
     return out;
-  }, "[(name, unit, description)] of every per-step signal, in order: the keys of a step's info.");
+  }, "[(name, unit, description, axis)] of every per-step signal, in order: the keys of a step's info (a model "
+     "gives those of axis < Params.axes; axis 0 is AP, 1 ML).");
 
   py::class_<Environment>(m, "Environment", "One stance environment with its own seeded noise stream.")
       .def(py::init<const Params&, std::uint64_t>(), py::arg("params") = Params(), py::arg("seed") = 0)
@@ -68,7 +69,7 @@ void bind_environments(py::module_& m) {
                r = &e.step(a.data(), noise.data());
              }
              return py::make_tuple(observation_array(r->observation), r->outcome.reward, r->outcome.terminated,
-                                   r->outcome.truncated, step_info(r->outcome, e.model().has_ml()));
+                                   r->outcome.truncated, step_info(r->outcome, e.model().axes()));
            },
            py::arg("action"), py::arg("xi") = py::none(),
            "Returns (obs, reward, terminated, truncated, info{signal_fields()}). xi replaces the stream's "
@@ -119,11 +120,11 @@ void bind_environments(py::module_& m) {
              out.reward = reward.mutable_data();
              out.terminated = reinterpret_cast<std::uint8_t*>(terminated.mutable_data());
              out.truncated = reinterpret_cast<std::uint8_t*>(truncated.mutable_data());
-             const bool ml = b.model().has_ml();
+             const int axes = b.model().axes();
              int k = 0;
-             for_each_signal([&](const char* name, auto, const char*, const char*) {
-               signals.emplace_back(ml || !is_ml_name(name) ? n : 0);
-               if (ml || !is_ml_name(name)) out.signals[k] = signals.back().mutable_data();
+             for_each_signal([&](const char*, int axis, SignalValue, const char*, const char*) {
+               signals.emplace_back(axis < axes ? n : 0);
+               if (axis < axes) out.signals[k] = signals.back().mutable_data();
                ++k;
              });
              {
@@ -133,8 +134,8 @@ void bind_environments(py::module_& m) {
              py::dict info;
              info["final_observation"] = final_obs;
              k = 0;
-             for_each_signal([&](const char* name, auto, const char*, const char*) {
-               if (ml || !is_ml_name(name)) info[name] = signals[k];
+             for_each_signal([&](const char* name, int axis, SignalValue, const char*, const char*) {
+               if (axis < axes) info[name] = signals[k];
                ++k;
              });
              return py::make_tuple(obs, reward, terminated, truncated, info);

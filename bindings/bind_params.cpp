@@ -22,6 +22,7 @@ void bind_params(py::module_& m) {
   params.def_property_readonly("observation_dim", &Params::observation_dim);
   params.def_property_readonly("axis_observation_dim", &Params::axis_observation_dim,
                                "observation length of one axis (where the ML observation starts)");
+  params.def_property_readonly("axes", &Params::axes, "the model's axes: 1 (AP), or 2 with the ML axis");
   params.def_property_readonly("action_dim", &Params::action_dim, "actions per step: 1, or 2 with the ML axis");
   params.def("ml_params", &Params::ml_params, "The ML axis as a one-axis model of its own.");
   params.def("observation_layout", [](const Params& p) {

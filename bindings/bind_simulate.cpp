@@ -13,12 +13,12 @@ using namespace pendulum;
 
 namespace {
 
-// The columns of for_each_column; the ML axis's only where the model has it.
-py::dict trajectory_dict(const Trajectory& tr, bool ml) {
+// The columns of for_each_column on the model's axes.
+py::dict trajectory_dict(const Trajectory& tr, int axes) {
   py::dict d;
   const std::size_t n = tr.size();
-  for_each_column([&](const char* name, const char*, const char*, auto value) {
-    if (!ml && is_ml_name(name)) return;
+  for_each_column([&](const char* name, int axis, const char*, const char*, auto value) {
+    if (axis >= axes) return;
     std::vector<double> column(n);
     for (std::size_t k = 0; k < n; ++k) column[k] = value(tr.rows[k]);
     d[name] = into_numpy(std::move(column));
@@ -54,7 +54,7 @@ py::dict run_simulation(const Params& p, Policy&& policy, int n_steps, std::uint
     py::gil_scoped_release release;
     simulate_into(workspace, model, policy, n_steps, std::move(initial), rng, noise_ptr, stop_on_fall);
   }
-  py::dict out = trajectory_dict(workspace, model.has_ml());
+  py::dict out = trajectory_dict(workspace, model.axes());
   if (workspace.rows.capacity() > 100000) std::vector<TrajectoryRow>().swap(workspace.rows);  // keep at most ~10 MB
   return out;
 }
@@ -64,11 +64,12 @@ py::dict run_simulation(const Params& p, Policy&& policy, int n_steps, std::uint
 void bind_simulate(py::module_& m) {
   m.def("column_fields", [] {
     py::list out;
-    for_each_column([&](const char* name, const char* unit, const char* doc, auto) {
-      out.append(py::make_tuple(name, unit, doc));
+    for_each_column([&](const char* name, int axis, const char* unit, const char* doc, auto) {
+      out.append(py::make_tuple(name, unit, doc, axis));
     });
     return out;
-  }, "[(name, unit, description)] of every trajectory column, in order.");
+  }, "[(name, unit, description, axis)] of every trajectory column, in order: axis 0 (AP) or 1 (ML), -1 for "
+     "the whole model's (a model gives the columns of axis < Params.axes).");
 
   const char* sim_doc =
       "Run a trajectory in C++; returns a dict of float64 arrays (column_fields()) and 'terminated'. The "

@@ -85,8 +85,8 @@ class BatchEnvironment {
       if (out.terminated) out.terminated[i] = r.terminated;
       if (out.truncated) out.truncated[i] = r.truncated;
       int k = 0;
-      for_each_signal([&](const char*, auto member, const char*, const char*) {
-        if (out.signals[k]) out.signals[k][i] = r.*member;
+      for_each_signal([&](const char*, int, SignalValue value, const char*, const char*) {
+        if (out.signals[k]) out.signals[k][i] = value(r);
         ++k;
       });
     }

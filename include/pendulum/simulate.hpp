@@ -4,7 +4,9 @@
 // sway analysis").
 #pragma once
 
+#include <array>
 #include <cstdint>
+#include <iterator>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -14,38 +16,71 @@
 
 namespace pendulum {
 
-struct TrajectoryRow {
-  double t;       // s
-  double theta;   // rad, before the step
-  double omega;   // rad/s, before the step
-  double action;  // policy output before clipping, dimensionless
-  StepOutcome outcome;
-  double theta_ml = 0.0;   // rad, before the step (0 without the ML axis)
-  double omega_ml = 0.0;   // rad/s, before the step
-  double action_ml = 0.0;  // ML policy output before clipping, dimensionless
+// The pre-step state and the action of one axis.
+struct AxisRow {
+  double theta = 0.0;   // rad, before the step
+  double omega = 0.0;   // rad/s, before the step
+  double action = 0.0;  // policy output before clipping, dimensionless
 };
 
-// Calls f(name, unit, description, value(const TrajectoryRow&)) for every column, in order:
-// the one list the bindings' dict and Python's Trajectory are built from.
+struct TrajectoryRow {
+  double t;                 // s
+  AxisRow axis[kMaxAxes];   // per axis, AP first (0 on the axes the model lacks)
+  StepOutcome outcome;
+};
+
+// The columns of one axis (each axis has all of them), spelled per axis as the signals are.
+struct AxisColumn {
+  const char* name;
+  double AxisRow::*member;
+  const char* unit;
+  const char* doc;
+};
+inline constexpr AxisColumn kAxisColumns[] = {
+    {"theta", &AxisRow::theta, "rad", "lean before the step"},
+    {"omega", &AxisRow::omega, "rad/s", "angular velocity before the step"},
+    {"action", &AxisRow::action, "1", "policy output before clipping"},
+};
+inline constexpr int kAxisColumnCount = static_cast<int>(std::size(kAxisColumns));
+
+namespace detail {
+constexpr std::array<std::array<SignalText, kMaxAxes>, kAxisColumnCount> column_texts() {
+  std::array<std::array<SignalText, kMaxAxes>, kAxisColumnCount> t{};
+  for (int i = 0; i < kAxisColumnCount; ++i) {
+    for (int axis = 0; axis < kMaxAxes; ++axis) {
+      t[i][axis] = {suffixed_name(kAxisColumns[i].name, axis), axis_description(kAxisColumns[i].doc, axis)};
+    }
+  }
+  return t;
+}
+inline constexpr auto kColumnTexts = column_texts();
+}  // namespace detail
+
+// Calls f(name, axis, unit, description, value(const TrajectoryRow&)) for every column, in order:
+// t, each axis's state and action (AP's, then ML's), the signals (for_each_signal), the reward.
+// axis is the axis a column belongs to, -1 for those of the whole model (t, reward): the one list
+// the bindings' dict and Python's Trajectory are built from, which leave out the columns of the
+// axes a model lacks.
 template <class F>
 void for_each_column(F&& f) {
-  f("t", "s", "time at the step's start", [](const TrajectoryRow& r) { return r.t; });
-  f("theta", "rad", "lean before the step", [](const TrajectoryRow& r) { return r.theta; });
-  f("omega", "rad/s", "angular velocity before the step", [](const TrajectoryRow& r) { return r.omega; });
-  f("action", "1", "policy output before clipping", [](const TrajectoryRow& r) { return r.action; });
-  f("theta_ml", "rad", "medio-lateral lean before the step", [](const TrajectoryRow& r) { return r.theta_ml; });
-  f("omega_ml", "rad/s", "medio-lateral angular velocity before the step",
-    [](const TrajectoryRow& r) { return r.omega_ml; });
-  f("action_ml", "1", "medio-lateral policy output before clipping", [](const TrajectoryRow& r) { return r.action_ml; });
-  for_each_signal([&](const char* name, auto member, const char* unit, const char* doc) {
-    f(name, unit, doc, [member](const TrajectoryRow& r) { return r.outcome.*member; });
+  f("t", -1, "s", "time at the step's start", [](const TrajectoryRow& r) { return r.t; });
+  for (int axis = 0; axis < kMaxAxes; ++axis) {
+    for (int i = 0; i < kAxisColumnCount; ++i) {
+      const auto member = kAxisColumns[i].member;
+      const detail::SignalText& text = detail::kColumnTexts[i][axis];
+      f(text.name.c_str(), axis, kAxisColumns[i].unit, text.doc.c_str(),
+        [axis, member](const TrajectoryRow& r) { return r.axis[axis].*member; });
+    }
+  }
+  for_each_signal([&](const char* name, int axis, SignalValue value, const char* unit, const char* doc) {
+    f(name, axis, unit, doc, [value](const TrajectoryRow& r) { return value(r.outcome); });
   });
-  f("reward", "1", "reward of the step", [](const TrajectoryRow& r) { return r.outcome.reward; });
+  f("reward", -1, "1", "reward of the step", [](const TrajectoryRow& r) { return r.outcome.reward; });
 }
 
 struct Trajectory {
   std::vector<TrajectoryRow> rows;
-  bool terminated = false;  // |theta| (or |theta_ml|) exceeded its limit at some step (the last row, if stop_on_fall)
+  bool terminated = false;  // |theta| on some axis exceeded its limit at some step (the last row, if stop_on_fall)
   State final_state;        // state after the last row
 
   std::size_t size() const { return rows.size(); }
@@ -72,8 +107,8 @@ void simulate_into(Trajectory& traj, const Model& model, Policy&& policy, int n_
     model.observe(s, obs.data());
     double action[Model::kMaxActionDim] = {0.0, 0.0};
     policy(static_cast<const double*>(obs.data()), k, action);
-    TrajectoryRow row{k * dt, s.theta, s.omega, action[0], {}};
-    if (!s.ml.empty()) row.theta_ml = s.ml[0].theta, row.omega_ml = s.ml[0].omega, row.action_ml = action[1];
+    TrajectoryRow row{k * dt, {{s.theta, s.omega, action[0]}}, {}};
+    if (!s.ml.empty()) row.axis[1] = {s.ml[0].theta, s.ml[0].omega, action[1]};
     const double* xi = noise ? noise + static_cast<std::size_t>(k) * noise_dim : draws.data();
     if (!noise) model.draw_noise(rng, draws.data());
     row.outcome = model.step(s, action, xi);

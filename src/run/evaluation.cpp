@@ -32,7 +32,7 @@ EvalResult evaluate(const pendulum::Params& params, Policy&& policy, int episode
     ++survived;
     double mean = 0.0, path = 0.0;
     const int n = static_cast<int>(tr.size()) - skip;
-    auto cop = [&](int k) { return tr.rows[static_cast<std::size_t>(k)].outcome.cop; };
+    auto cop = [&](int k) { return tr.rows[static_cast<std::size_t>(k)].outcome.axis[0].cop; };
     for (int k = skip; k < static_cast<int>(tr.size()); ++k) mean += cop(k);
     mean /= n;
     double ss = 0.0;

@@ -25,7 +25,7 @@ TEST_CASE("batched environment i follows Environment(seed + i) exactly", "[batch
       REQUIRE(obs[2 * i] == r.observation[0]);
       REQUIRE(obs[2 * i + 1] == r.observation[1]);
       REQUIRE(reward[i] == r.outcome.reward);
-      REQUIRE(cop[i] == r.outcome.cop);
+      REQUIRE(cop[i] == r.outcome.axis[0].cop);
     }
   }
 }

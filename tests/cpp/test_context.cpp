@@ -172,7 +172,7 @@ TEST_CASE("a context policy feeds the actor the observation and then the context
     net.forward(x, out);
   }, 300, model.initial_state(r2), r2);
   REQUIRE(t1.size() == t2.size());
-  for (std::size_t k = 0; k < t1.size(); ++k) CHECK(t1.rows[k].action == t2.rows[k].action);
+  for (std::size_t k = 0; k < t1.size(); ++k) CHECK(t1.rows[k].axis[0].action == t2.rows[k].axis[0].action);
 }
 
 TEST_CASE("an environment takes another model of the same observation", "[context][environment]") {

@@ -14,7 +14,7 @@ std::vector<double> rollout(std::uint64_t seed, int n) {
     const auto o = env.observation();
     const StepResult r = env.step(-2.0 * o[0] - 0.5 * o[1]);
     out.push_back(r.observation[0]);
-    out.push_back(r.outcome.tau);
+    out.push_back(r.outcome.axis[0].tau);
   }
   return out;
 }
@@ -64,7 +64,7 @@ TEST_CASE("observe_torque appends the previous applied torque", "[environment]")
   CHECK(env.model().observation_dim() == 3);
   CHECK(env.observation()[2] == 0.0);
   const StepResult r = env.step(0.2);
-  CHECK(r.observation[2] == r.outcome.tau);
+  CHECK(r.observation[2] == r.outcome.axis[0].tau);
 }
 
 TEST_CASE("a given xi replaces the stream's draw", "[environment]") {
@@ -72,10 +72,10 @@ TEST_CASE("a given xi replaces the stream's draw", "[environment]") {
   Environment a(p, 9), b(p, 9);
   const StepResult ra = a.step(0.0, 1.5);
   const double lambda = p.filter_factor;
-  CHECK(ra.outcome.tau == Approx(lambda * p.noise_amplitude * 1.5));
+  CHECK(ra.outcome.axis[0].tau == Approx(lambda * p.noise_amplitude * 1.5));
   // The stream was not consumed: b's first own draw equals a's.
-  CHECK(a.step(0.0).outcome.tau - (1 - lambda) * ra.outcome.tau ==
-        Approx(b.step(0.0).outcome.tau).epsilon(1e-12));
+  CHECK(a.step(0.0).outcome.axis[0].tau - (1 - lambda) * ra.outcome.axis[0].tau ==
+        Approx(b.step(0.0).outcome.axis[0].tau).epsilon(1e-12));
 }
 
 TEST_CASE("a rejected action leaves the environment as it was", "[environment]") {

@@ -72,7 +72,7 @@ TEST_CASE("the slow disturbance has its stated SD and correlation time", "[senso
   Environment env(p, 3);
   const int n = 1000000;
   std::vector<double> z(n);
-  for (int k = 0; k < n; ++k) z[k] = env.step(0.0).outcome.disturbance;
+  for (int k = 0; k < n; ++k) z[k] = env.step(0.0).outcome.axis[0].disturbance;
   const double mean = std::accumulate(z.begin(), z.end(), 0.0) / n;
   double var = 0;
   for (double v : z) var += (v - mean) * (v - mean);
@@ -111,8 +111,8 @@ TEST_CASE("the slow disturbance starts stationary and enters the noisy torque", 
   const StepOutcome out = model.step(s, &action, noise);
   const double r = std::exp(-p.dt / p.slow_time_constant);
   const double z = r * 0.2 + 0.5 * std::sqrt(1 - r * r) * -1.1;
-  CHECK(out.disturbance == Approx(z).epsilon(1e-14));
-  CHECK(out.tau == Approx(p.filter_factor * (3.0 + p.noise_amplitude * 0.7 + z) + (1 - p.filter_factor) * 1.5)
+  CHECK(out.axis[0].disturbance == Approx(z).epsilon(1e-14));
+  CHECK(out.axis[0].tau == Approx(p.filter_factor * (3.0 + p.noise_amplitude * 0.7 + z) + (1 - p.filter_factor) * 1.5)
                        .epsilon(1e-14));
 }
 
@@ -136,7 +136,7 @@ TEST_CASE("each step draws xi, zeta, eta_1, eta_2 in that order, and a zero term
     const double noise[4] = {xi, zeta, eta1, eta2}, a = action_at(k);
     const StepOutcome mine = model.step(s, &a, noise);
     const StepOutcome theirs = env.step(a).outcome;
-    REQUIRE(mine.tau == theirs.tau);
+    REQUIRE(mine.axis[0].tau == theirs.axis[0].tau);
     REQUIRE(s.eta_theta == eta1);
     REQUIRE(s.eta_omega == eta2);
     REQUIRE(env.observation()[0] == s.theta + 0.001 * eta1);

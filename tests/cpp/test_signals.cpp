@@ -17,9 +17,9 @@ TEST_CASE("COP equals COM in a static lean held by the gravity-balancing torque"
     const double tau = -p.mass * p.gravity * p.length * std::sin(theta) + p.stiffness * theta;
     for (int i = 0; i < 100; ++i) {
       const StepOutcome r = model.step(s, tau / p.tau_max, 0.0);
-      REQUIRE(r.tau == Approx(tau).epsilon(1e-14));
-      CHECK(r.cop == Approx(r.com).epsilon(1e-12));
-      CHECK(r.com == Approx(p.length * std::sin(theta)).epsilon(1e-12));
+      REQUIRE(r.axis[0].tau == Approx(tau).epsilon(1e-14));
+      CHECK(r.axis[0].cop == Approx(r.axis[0].com).epsilon(1e-12));
+      CHECK(r.axis[0].com == Approx(p.length * std::sin(theta)).epsilon(1e-12));
     }
     CHECK(s.theta == Approx(theta).epsilon(1e-10));
     CHECK(std::abs(s.omega) < 1e-12);

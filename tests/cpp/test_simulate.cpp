@@ -36,16 +36,16 @@ TEST_CASE("simulate reproduces stepping an Environment", "[simulate]") {
   ClassicalController again(1.3 * mgl, 0.4 * mgl, ki, p.tau_max, p.dt);
   for (std::size_t k = 0; k < tr.size(); ++k) {
     const TrajectoryRow& row = tr.rows[k];
-    REQUIRE(row.theta == env.state().theta);
-    REQUIRE(row.omega == env.state().omega);
+    REQUIRE(row.axis[0].theta == env.state().theta);
+    REQUIRE(row.axis[0].omega == env.state().omega);
     double a;
     again(env.observation().data(), static_cast<int>(k), &a);
-    REQUIRE(row.action == a);
+    REQUIRE(row.axis[0].action == a);
     const StepResult& r = env.step(a);
-    REQUIRE(row.outcome.tau == r.outcome.tau);
-    REQUIRE(row.outcome.disturbance == r.outcome.disturbance);
-    REQUIRE(row.outcome.cop == r.outcome.cop);
-    REQUIRE(row.outcome.com == r.outcome.com);
+    REQUIRE(row.outcome.axis[0].tau == r.outcome.axis[0].tau);
+    REQUIRE(row.outcome.axis[0].disturbance == r.outcome.axis[0].disturbance);
+    REQUIRE(row.outcome.axis[0].cop == r.outcome.axis[0].cop);
+    REQUIRE(row.outcome.axis[0].com == r.outcome.axis[0].com);
     REQUIRE(row.t == Approx(k * p.dt));
   }
 }
@@ -61,8 +61,8 @@ TEST_CASE("simulate with given noise, and stopping on a fall", "[simulate]") {
   CHECK(tr.terminated);
   CHECK(tr.size() < 500);
   CHECK(tr.final_state.theta > p.theta_max);
-  CHECK(tr.rows.back().theta <= p.theta_max);
-  for (const auto& row : tr.rows) CHECK(row.outcome.tau == 0.0);
+  CHECK(tr.rows.back().axis[0].theta <= p.theta_max);
+  for (const auto& row : tr.rows) CHECK(row.outcome.axis[0].tau == 0.0);
   const Trajectory all = simulate(model, ActionSequencePolicy{actions.data(), actions.size()}, 500, s, rng,
                                   xi.data(), /*stop_on_fall=*/false);
   CHECK(all.size() == 500);
@@ -71,13 +71,22 @@ TEST_CASE("simulate with given noise, and stopping on a fall", "[simulate]") {
 
 TEST_CASE("trajectory columns: one list, signals in the middle", "[simulate]") {
   std::vector<std::string> names;
-  for_each_column([&](const char* name, const char* unit, const char* doc, auto) {
+  std::vector<int> axes;
+  for_each_column([&](const char* name, int axis, const char* unit, const char* doc, auto) {
     CHECK(std::string(unit).size() > 0);
     CHECK(std::string(doc).size() > 3);
     names.emplace_back(name);
+    axes.push_back(axis);
   });
   CHECK(names == std::vector<std::string>{"t", "theta", "omega", "action", "theta_ml", "omega_ml", "action_ml",
                                           "tau_nc", "tau", "disturbance", "tremor", "cop", "com", "tau_nc_ml",
                                           "tau_ml", "disturbance_ml", "cop_ml", "com_ml", "reward"});
-  for (const auto& n : names) CHECK(is_ml_name(n.c_str()) == (n.size() > 3 && n.substr(n.size() - 3) == "_ml"));
+  CHECK(axes == std::vector<int>{-1, 0, 0, 0, 1, 1, 1, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1, -1});
+  std::vector<std::string> signals;
+  for_each_signal([&](const char* name, int axis, SignalValue, const char*, const char* doc) {
+    signals.emplace_back(name);
+    if (axis == 1) CHECK(std::string(doc).rfind("medio-lateral ", 0) == 0);
+  });
+  CHECK(signals == std::vector<std::string>(names.begin() + 7, names.end() - 1));
+  CHECK(static_cast<int>(signals.size()) == kSignalCount);
 }

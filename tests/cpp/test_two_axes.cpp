@@ -32,7 +32,7 @@ Params with_ml_values(Params p) {  // ML fields away from their defaults
 std::vector<double> rows(const Trajectory& tr) {
   std::vector<double> out;
   for (const auto& r : tr.rows) {
-    for_each_column([&](const char*, const char*, const char*, auto value) { out.push_back(value(r)); });
+    for_each_column([&](const char*, int, const char*, const char*, auto value) { out.push_back(value(r)); });
   }
   return out;
 }
@@ -90,14 +90,14 @@ TEST_CASE("ML axis on: AP is the one-axis model, ML the one-axis model of ml_par
     const StepOutcome o = two.step(s, act, draws.data());
     const StepOutcome oa1 = ap.step(sa, act, draws.data());
     const StepOutcome om1 = ml.step(sm, act + 1, draws.data() + ap.noise_dim());
-    REQUIRE(o.cop == oa1.cop);
-    REQUIRE(o.tau == oa1.tau);
-    REQUIRE(o.tremor == oa1.tremor);
-    REQUIRE(o.cop_ml == om1.cop);
-    REQUIRE(o.com_ml == om1.com);
-    REQUIRE(o.tau_ml == om1.tau);
-    REQUIRE(o.tau_nc_ml == om1.tau_nc);
-    REQUIRE(o.disturbance_ml == om1.disturbance);
+    REQUIRE(o.axis[0].cop == oa1.axis[0].cop);
+    REQUIRE(o.axis[0].tau == oa1.axis[0].tau);
+    REQUIRE(o.axis[0].tremor == oa1.axis[0].tremor);
+    REQUIRE(o.axis[1].cop == om1.axis[0].cop);
+    REQUIRE(o.axis[1].com == om1.axis[0].com);
+    REQUIRE(o.axis[1].tau == om1.axis[0].tau);
+    REQUIRE(o.axis[1].tau_nc == om1.axis[0].tau_nc);
+    REQUIRE(o.axis[1].disturbance == om1.axis[0].disturbance);
     REQUIRE(o.reward == oa1.reward + om1.reward);
     REQUIRE(o.terminated == (oa1.terminated || om1.terminated));
     two.observe(s, obs.data()), ap.observe(sa, oa.data()), ml.observe(sm, om.data());

@@ -109,8 +109,8 @@ TEST_CASE("the tremor torque is A sin(phi_0 + 2 pi f t), through the muscle filt
   for (int k = 0; k < 5000; ++k) {
     const auto r = env.step(0.0);
     const double expected = 2.5 * std::sin(phi0 + 2 * kPi * 4.7 * k * p.dt);
-    REQUIRE(r.outcome.tremor == Approx(expected).margin(1e-9));
-    REQUIRE(r.outcome.tau == r.outcome.tremor);
+    REQUIRE(r.outcome.axis[0].tremor == Approx(expected).margin(1e-9));
+    REQUIRE(r.outcome.axis[0].tau == r.outcome.axis[0].tremor);
     REQUIRE(env.state().tremor_phase < 2 * kPi);
   }
 }

@@ -50,7 +50,7 @@ def test_classical_closed_loop_matches_the_numpy_reference(extra):
     drawn = pc.Environment(p, seed=3).state  # the reset's own draws of z and the first sensory noise
     ref = rk4_rollout(p, 0.02, -0.01, xi=xi, policy=numpy_classical(ctl.kp, ctl.kd, ctl.ki, p), n=n,
                       z0=drawn.disturbance, eta0=(drawn.eta_theta, drawn.eta_omega), phi0=drawn.tremor_phase)
-    for name in (n for n, _, _ in pc.model.simulation.COLUMNS if n not in pc.model.simulation.ML_COLUMNS):
+    for name in (n for n, *_ in pc.model.simulation.COLUMNS if n not in pc.model.simulation.ML_COLUMNS):
         if name != "t":
             np.testing.assert_allclose(getattr(tr, name), ref[name], rtol=0, atol=1e-11, err_msg=name)
     assert np.abs(tr.theta).max() > 1e-3 and not tr.terminated
@@ -122,7 +122,7 @@ def test_gym_env_takes_a_preset_and_reports_every_signal():
     obs, _ = env.reset(seed=1)
     assert obs.shape == (2 + 15,)
     obs, reward, terminated, truncated, info = env.step(np.array([0.01], dtype=np.float32))
-    assert set(info) == {name for name, _, _ in pc._core.signal_fields() if not name.endswith("_ml")}  # no ML axis
+    assert set(info) == {name for name, _, _, axis in pc._core.signal_fields() if axis == 0}  # no ML axis
     assert info["disturbance"] != 0.0
     assert env.observation_space.contains(obs)
     thesis = gymnasium.make("Inverted_Pendulum-v0")

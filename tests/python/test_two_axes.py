@@ -24,8 +24,11 @@ FEEDBACK = dict(sensory_delay=0.1, sensory_noise_theta=2e-4, sensory_noise_omega
                 tremor_amplitude=0.4)
 
 
+ML_SIGNALS = {name for name, _, _, axis in pc._core.signal_fields() if axis == 1}
+
+
 def _columns(tr):
-    return {name: getattr(tr, name) for name, _, _ in COLUMNS if name not in ML_COLUMNS}
+    return {name: getattr(tr, name) for name, *_ in COLUMNS if name not in ML_COLUMNS}
 
 
 @pytest.mark.parametrize("preset", ["thesis", "young_adult"])
@@ -48,7 +51,7 @@ def test_ml_axis_off_reproduces_the_one_axis_model_bit_for_bit(preset):
         xa, xb = ba.step(np.full(8, act)), bb.step(np.full(8, act))
         for u, v in zip(xa[:4], xb[:4]):
             assert np.array_equal(u, v)
-        assert xa[4].keys() == xb[4].keys() and not any(key.endswith("_ml") for key in xb[4])
+        assert xa[4].keys() == xb[4].keys() and not any(key in ML_SIGNALS for key in xb[4])
         for key in xa[4]:
             assert np.array_equal(xa[4][key], xb[4][key]), key
 
@@ -134,7 +137,7 @@ def _as_trajectory(trial):
     """A recording dressed as a two-axis model run (COP in m), to run it through the model's path."""
     n = trial.ap_mm.size
     zeros = np.zeros(n)
-    cols = {name: zeros for name, _, _ in COLUMNS}
+    cols = {name: zeros for name, *_ in COLUMNS}
     cols.update(cop=trial.ap_mm * 1e-3, cop_ml=trial.ml_mm * 1e-3, t=np.arange(n) / trial.fs_hz)
     return Trajectory(terminated=False, dt=1.0 / trial.fs_hz, **cols)
 

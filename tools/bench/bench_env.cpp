@@ -46,7 +46,7 @@ int main(int argc, char** argv) {
     Environment env(p, 1);
     double acc = 0;
     for (long i = 0; i < steps; ++i) {
-      acc += env.step(pd(env.observation().data(), 0)).outcome.cop;
+      acc += env.step(pd(env.observation().data(), 0)).outcome.axis[0].cop;
     }
     sink = acc;
   });
@@ -74,7 +74,7 @@ int main(int argc, char** argv) {
     for (long done = 0; done < steps; done += chunk) {
       ClassicalController c = pd_gains;
       const Trajectory tr = simulate(model, c, static_cast<int>(chunk), model.state_at(0.01, 0.0), rng, nullptr, false);
-      sink = tr.rows.back().outcome.cop;
+      sink = tr.rows.back().outcome.axis[0].cop;
     }
   });
 
@@ -92,7 +92,7 @@ int main(int argc, char** argv) {
     for (long done = 0; done < steps; done += chunk) {
       ClassicalController c(1.2 * mgl, 0.35 * mgl, 0.05 * mgl, q.tau_max, q.dt);
       const Trajectory tr = simulate(model, c, static_cast<int>(chunk), model.initial_state(rng), rng, nullptr, false);
-      sink = tr.rows.back().outcome.cop;
+      sink = tr.rows.back().outcome.axis[0].cop;
     }
   });
 

@@ -15,11 +15,14 @@
 // either axis falls. Without it the model is the one-axis model, the same code path.
 #pragma once
 
+#include <array>
 #include <cmath>
+#include <iterator>
 #include <memory>
 #include <stdexcept>
 #include <string>
 
+#include "pendulum/model/axis.hpp"
 #include "pendulum/model/disturbance.hpp"
 #include "pendulum/model/dynamics.hpp"
 #include "pendulum/model/params.hpp"
@@ -32,51 +35,85 @@
 
 namespace pendulum {
 
-// What one step produced, besides the new state.
-struct StepOutcome {
-  double reward;       // r(s_t, a_t), computed on the pre-step state
-  double tau_nc;       // controller torque over the step, N m
-  double tau;          // applied (noisy, filtered) torque over the step, N m
-  double disturbance;  // slow disturbance z(t) inside tau_noisy, N m
-  double tremor;       // rest-tremor torque inside tau_noisy, N m
-  double cop;          // centre of pressure at the step's start, m
-  double com;          // centre of mass at the step's start, m
-  bool terminated;     // |theta| > theta_max (or |theta_ml| > ml_theta_max) after the step
-  bool truncated;      // step count reached max_steps
-  // The ML axis's (0 without it), as the AP ones above.
-  double tau_nc_ml = 0.0;
-  double tau_ml = 0.0;
-  double disturbance_ml = 0.0;
-  double cop_ml = 0.0;
-  double com_ml = 0.0;
+// What one step produced on one axis.
+struct AxisOutcome {
+  double tau_nc = 0.0;       // controller torque over the step, N m
+  double tau = 0.0;          // applied (noisy, filtered) torque over the step, N m
+  double disturbance = 0.0;  // slow disturbance z(t) inside tau_noisy, N m
+  double tremor = 0.0;       // rest-tremor torque inside tau_noisy, N m (an AP term: 0 on the ML axis)
+  double cop = 0.0;          // centre of pressure at the step's start, m
+  double com = 0.0;          // centre of mass at the step's start, m
 };
 
-// Calls f(name, member pointer, unit, description) for every per-step signal: the one
-// list that batch outputs, trajectories, the bindings' info dicts and Gymnasium derive from.
+// What one step produced, besides the new state.
+struct StepOutcome {
+  double reward;       // r(s_t, a_t), computed on the pre-step state (the sum over the axes)
+  bool terminated;     // |theta| > theta_max on some axis after the step
+  bool truncated;      // step count reached max_steps
+  AxisOutcome axis[kMaxAxes] = {};  // per axis, AP first (0 on the axes the model lacks)
+};
+
+// The per-step signals of one axis, each with the number of axes it exists on (the tremor is an
+// AP term). Their names and descriptions on the other axes follow axis.hpp's spelling rule.
+struct AxisSignal {
+  const char* name;
+  double AxisOutcome::*member;
+  const char* unit;
+  const char* doc;
+  int axes = kMaxAxes;
+};
+inline constexpr AxisSignal kAxisSignals[] = {
+    {"tau_nc", &AxisOutcome::tau_nc, "N m", "controller torque over the step"},
+    {"tau", &AxisOutcome::tau, "N m", "applied (noisy, filtered) torque over the step"},
+    {"disturbance", &AxisOutcome::disturbance, "N m", "slow disturbance torque z(t) in the noisy torque"},
+    {"tremor", &AxisOutcome::tremor, "N m", "rest-tremor torque in the noisy torque", 1},
+    {"cop", &AxisOutcome::cop, "m", "centre of pressure at the step's start"},
+    {"com", &AxisOutcome::com, "m", "centre of mass at the step's start"},
+};
+inline constexpr int kAxisSignalCount = static_cast<int>(std::size(kAxisSignals));
+
+// One signal's value in a StepOutcome.
+struct SignalValue {
+  int axis;
+  double AxisOutcome::*member;
+  constexpr double operator()(const StepOutcome& o) const { return o.axis[axis].*member; }
+};
+
+namespace detail {
+struct SignalText {
+  AxisText<48> name;
+  AxisText<160> doc;
+};
+constexpr std::array<std::array<SignalText, kMaxAxes>, kAxisSignalCount> signal_texts() {
+  std::array<std::array<SignalText, kMaxAxes>, kAxisSignalCount> t{};
+  for (int i = 0; i < kAxisSignalCount; ++i) {
+    for (int axis = 0; axis < kMaxAxes; ++axis) {
+      t[i][axis] = {suffixed_name(kAxisSignals[i].name, axis), axis_description(kAxisSignals[i].doc, axis)};
+    }
+  }
+  return t;
+}
+inline constexpr auto kSignalTexts = signal_texts();
+}  // namespace detail
+
+// Calls f(name, axis, value(const StepOutcome&), unit, description) for every per-step signal,
+// axis by axis (AP's, then ML's): the one list that batch outputs, trajectories, the bindings'
+// info dicts and Gymnasium derive from. A model leaves out the signals of the axes it lacks
+// (axis >= Model::axes()).
 template <class F>
 constexpr void for_each_signal(F&& f) {
-  f("tau_nc", &StepOutcome::tau_nc, "N m", "controller torque over the step");
-  f("tau", &StepOutcome::tau, "N m", "applied (noisy, filtered) torque over the step");
-  f("disturbance", &StepOutcome::disturbance, "N m", "slow disturbance torque z(t) in the noisy torque");
-  f("tremor", &StepOutcome::tremor, "N m", "rest-tremor torque in the noisy torque");
-  f("cop", &StepOutcome::cop, "m", "centre of pressure at the step's start");
-  f("com", &StepOutcome::com, "m", "centre of mass at the step's start");
-  f("tau_nc_ml", &StepOutcome::tau_nc_ml, "N m", "medio-lateral controller torque over the step");
-  f("tau_ml", &StepOutcome::tau_ml, "N m", "medio-lateral applied (noisy, filtered) torque over the step");
-  f("disturbance_ml", &StepOutcome::disturbance_ml, "N m", "medio-lateral slow disturbance torque");
-  f("cop_ml", &StepOutcome::cop_ml, "m", "medio-lateral centre of pressure at the step's start");
-  f("com_ml", &StepOutcome::com_ml, "m", "medio-lateral centre of mass at the step's start");
-}
-// A signal or column whose name ends in "_ml" belongs to the ML axis: outputs of a model without
-// it (bindings' dicts, Python's Trajectory) leave those out.
-inline constexpr bool is_ml_name(const char* name) {
-  int n = 0;
-  while (name[n] != '\0') ++n;
-  return n >= 3 && name[n - 3] == '_' && name[n - 2] == 'm' && name[n - 1] == 'l';
+  for (int axis = 0; axis < kMaxAxes; ++axis) {
+    for (int i = 0; i < kAxisSignalCount; ++i) {
+      const AxisSignal& s = kAxisSignals[i];
+      if (axis >= s.axes) continue;
+      const detail::SignalText& text = detail::kSignalTexts[i][axis];
+      f(text.name.c_str(), axis, SignalValue{axis, s.member}, s.unit, text.doc.c_str());
+    }
+  }
 }
 inline constexpr int count_signals() {
   int n = 0;
-  for_each_signal([&](const char*, auto, const char*, const char*) { ++n; });
+  for_each_signal([&](const char*, int, SignalValue, const char*, const char*) { ++n; });
   return n;
 }
 inline constexpr int kSignalCount = count_signals();  // derived from the list, never kept by hand
@@ -84,7 +121,7 @@ inline constexpr int kSignalCount = count_signals();  // derived from the list, 
 // Position of a signal in for_each_signal's order; throws for an unknown name.
 inline int signal_index(const std::string& name) {
   int i = 0, found = -1;
-  for_each_signal([&](const char* n, auto, const char*, const char*) {
+  for_each_signal([&](const char* n, int, SignalValue, const char*, const char*) {
     if (name == n) found = i;
     ++i;
   });
@@ -104,7 +141,8 @@ class Model {
   // The ML axis's one-axis model, or null without it.
   const Model* ml() const { return ml_.get(); }
   bool has_ml() const { return ml_ != nullptr; }
-  int action_dim() const { return ml_ ? 2 : 1; }
+  int axes() const { return ml_ ? 2 : 1; }
+  int action_dim() const { return axes(); }
   int observation_dim() const { return sensor_.observation_dim() + (ml_ ? ml_->observation_dim() : 0); }
   int noise_dim() const { return axis_noise_dim() + (ml_ ? ml_->noise_dim() : 0); }
 
@@ -176,11 +214,7 @@ class Model {
     StepOutcome out = step_axis(s, action, noise);
     const StepOutcome ml = ml_->step_axis(s.ml[0], action + 1, noise + axis_noise_dim());
     out.reward += ml.reward;
-    out.tau_nc_ml = ml.tau_nc;
-    out.tau_ml = ml.tau;
-    out.disturbance_ml = ml.disturbance;
-    out.cop_ml = ml.cop;
-    out.com_ml = ml.com;
+    out.axis[1] = ml.axis[0];
     out.terminated = out.terminated || ml.terminated;
     return out;
   }
@@ -200,28 +234,27 @@ class Model {
     check_action(action[0]);
     const double a = TorqueChannel::clip_action(action[0]);
     StepOutcome out;
+    AxisOutcome& ax = out.axis[0];
     out.reward = -(params_.w_theta * s.theta * s.theta + params_.w_omega * s.omega * s.omega +
                    params_.w_tau * a * a);
-    out.tau_nc = torque_.controller_torque(a);
+    ax.tau_nc = torque_.controller_torque(a);
     int k = 1;
-    out.disturbance = 0.0;
-    out.tremor = 0.0;
-    if (slow_.on()) s.disturbance = out.disturbance = slow_.next(s.disturbance, noise[k++]);
+    if (slow_.on()) s.disturbance = ax.disturbance = slow_.next(s.disturbance, noise[k++]);
     if (tremor_.on()) {
-      out.tremor = tremor_.torque(s.tremor_phase);
+      ax.tremor = tremor_.torque(s.tremor_phase);
       s.tremor_phase = tremor_.advance(s.tremor_phase);
     }
     if (slow_.on() || tremor_.on()) {
-      out.tau = torque_.applied_torque(out.tau_nc, noise[0], out.disturbance + out.tremor, s.tau);
+      ax.tau = torque_.applied_torque(ax.tau_nc, noise[0], ax.disturbance + ax.tremor, s.tau);
     } else {  // the thesis's sum, term for term
-      out.tau = torque_.applied_torque(out.tau_nc, noise[0], s.tau);
+      ax.tau = torque_.applied_torque(ax.tau_nc, noise[0], s.tau);
     }
-    out.cop = signals_.cop(s.theta, s.omega, out.tau);
-    out.com = signals_.com(s.theta);
+    ax.cop = signals_.cop(s.theta, s.omega, ax.tau);
+    ax.com = signals_.com(s.theta);
     sensor_.record(s, a);
-    dynamics_.rk4_step(s.theta, s.omega, out.tau, params_.dt);
+    dynamics_.rk4_step(s.theta, s.omega, ax.tau, params_.dt);
     sensor_.draw(s, noise + k);
-    s.tau = out.tau;
+    s.tau = ax.tau;
     s.step += 1;
     out.terminated = std::abs(s.theta) > params_.theta_max;
     out.truncated = s.step >= params_.max_steps;

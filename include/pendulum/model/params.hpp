@@ -8,6 +8,8 @@
 #include <string>
 #include <utility>
 
+#include "pendulum/model/axis.hpp"
+
 namespace pendulum {
 
 inline constexpr double kPi = 3.14159265358979323846;
@@ -95,8 +97,10 @@ struct Params {
   // Observation length of one axis, and of the whole observation (observation_layout, below).
   int axis_observation_dim() const;
   int observation_dim() const;
+  // The model's axes (axis.hpp): AP [, ML].
+  int axes() const { return ml_axis ? 2 : 1; }
   // Actions per step: the AP torque [, the ML torque].
-  int action_dim() const { return ml_axis ? 2 : 1; }
+  int action_dim() const { return axes(); }
   // The ML axis as a one-axis model of its own: these parameters with the ML fields in place of
   // the AP ones (and no tremor: the rest tremor is an AP term).
   Params ml_params() const;
@@ -119,12 +123,12 @@ struct ObservationEntry {
 
   // "theta", "omega", "tau(t-1)", "a(t-3)"; the ML axis's with _ml: "theta_ml", "a_ml(t-3)".
   std::string name() const {
-    const std::string ml = axis == 1 ? "_ml" : "";
+    auto named = [this](const char* base) { return std::string(suffixed_name(base, axis).c_str()); };
     switch (quantity) {
-      case lean: return "theta" + ml;
-      case angular_velocity: return "omega" + ml;
-      case torque: return "tau" + ml + "(t-1)";
-      case action: return "a" + ml + "(t-" + std::to_string(lag) + ")";
+      case lean: return named("theta");
+      case angular_velocity: return named("omega");
+      case torque: return named("tau") + "(t-1)";
+      case action: return named("a") + "(t-" + std::to_string(lag) + ")";
     }
     return "";
   }
@@ -141,8 +145,7 @@ struct ObservationEntry {
 // the agent's input scales and Gymnasium's bounds all come from it.
 template <class F>
 void for_each_observation_entry(const Params& p, F&& f) {
-  const int axes = p.ml_axis ? 2 : 1;
-  for (int axis = 0; axis < axes; ++axis) {
+  for (int axis = 0; axis < p.axes(); ++axis) {
     f(ObservationEntry{ObservationEntry::lean, axis});
     f(ObservationEntry{ObservationEntry::angular_velocity, axis});
     if (p.observe_torque) f(ObservationEntry{ObservationEntry::torque, axis});

@@ -10,7 +10,7 @@ Every model parameter is a keyword argument, and preset="NAME" starts from a pre
 omega (rad/s)] after the sensory delay and noise (+ tau(t-1), N m, with observe_torque; + the
 last d actions with observe_efference); the action is [a] in [-1, 1], tau_nc = tau_max * a. With
 ml_axis=True the observation is the AP axis's followed by the ML axis's, the
-action [a_AP, a_ML], and info also carries the ML signals (names ending in _ml).
+action [a_AP, a_ML], and info also carries the ML signals (signal_fields() axis 1).
 The environment truncates itself after max_steps, so no TimeLimit wrapper is added. info
 carries the step's signals (_core.signal_fields(): controller and applied torque and slow
 disturbance, N m; COP and COM at its start, m)."""
@@ -31,7 +31,7 @@ from .params import params_from_dict
 
 ENV_ID = "pendulum_core/InvertedPendulumSway-v0"
 THESIS_ID = "Inverted_Pendulum-v0"
-SIGNALS = tuple(name for name, _, _ in _core.signal_fields())  # the keys of a step's info
+SIGNALS = tuple(name for name, *_ in _core.signal_fields())  # the keys of a step's info
 
 
 def _spaces(p: _core.Params) -> tuple[spaces.Box, spaces.Box]:
@@ -56,8 +56,8 @@ def _scalar_action(action, dim: int = 1):
 
 
 def _signals(p: _core.Params) -> tuple[str, ...]:
-    """The step signals a model gives: the ML axis's (names ending in _ml) only with it."""
-    return tuple(k for k in SIGNALS if p.ml_axis or not k.endswith("_ml"))
+    """The step signals a model gives: those of its axes."""
+    return tuple(name for name, _, _, axis in _core.signal_fields() if axis < p.axes)
 
 
 def _seed_from(rng: np.random.Generator) -> int:

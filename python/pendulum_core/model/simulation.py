@@ -64,7 +64,7 @@ def pd_reference(params: _core.Params | None = None) -> ClassicalController:
     return ClassicalController.relative(p, *PD_REFERENCE_GAINS)
 
 
-COLUMNS: tuple[tuple[str, str, str], ...] = tuple(_core.column_fields())  # (name, unit, description)
+COLUMNS: tuple[tuple[str, str, str, int], ...] = tuple(_core.column_fields())  # (name, unit, description, axis)
 
 
 def _fs(self) -> float:
@@ -77,19 +77,20 @@ def _duration(self) -> float:
     return len(self.t) * self.dt
 
 
-ML_COLUMNS = tuple(name for name, _, _ in COLUMNS if name.endswith("_ml"))  # the ML axis's (None without it)
+# The columns of the axes after AP (axis 0; -1 marks the whole model's): None for a model without them.
+ML_COLUMNS = tuple(name for name, _, _, axis in COLUMNS if axis > 0)
 
 Trajectory = dataclasses.make_dataclass(
     "Trajectory",
-    [(name, np.ndarray) for name, _, _ in COLUMNS if name not in ML_COLUMNS] + [("terminated", bool), ("dt", float)]
+    [(name, np.ndarray) for name, *_ in COLUMNS if name not in ML_COLUMNS] + [("terminated", bool), ("dt", float)]
     + [(name, np.ndarray | None, dataclasses.field(default=None)) for name in ML_COLUMNS],
     frozen=True,
     namespace={"fs": property(_fs), "duration": property(_duration), "__module__": __name__},
 )
 Trajectory.__doc__ = "One simulated run; every array has shape (n,).\n\n" + "\n".join(
-    f"{name}: {description}, {unit}" for name, unit, description in COLUMNS) + \
+    f"{name}: {description}, {unit}" for name, unit, description, _ in COLUMNS) + \
     "\nterminated: the body fell during the run\ndt: step, s\n" + \
-    "The ML axis's columns (names ending in _ml) are None for a model without the ML axis."
+    "The ML axis's columns are None for a model without the ML axis."
 
 
 def simulate(
