@@ -1,6 +1,8 @@
 // Params: every field by name from for_each_field, with its description and valid range.
 #include <pybind11/stl.h>
 
+#include <type_traits>
+
 #include "common.hpp"
 #include "pendulum/model/model.hpp"
 
@@ -12,7 +14,12 @@ void bind_params(py::module_& m) {
   auto params = py::class_<Params>(m, "Params", "Model parameters (shared/spec/model.md); SI units.");
   params.def(py::init<>());
   for_each_field([&](const char* name, auto member, const char* doc, const Range&) {
-    params.def_readwrite(name, member, doc);
+    if constexpr (std::is_member_object_pointer_v<decltype(member)>) {
+      params.def_readwrite(name, member, doc);
+    } else {  // another axis's field
+      params.def_property(name, [member](const Params& p) { return field(p, member); },
+                          [member](Params& p, double v) { field(p, member) = v; }, doc);
+    }
   });
   params.def("validate", [](const Params& p) { validate(p); }, "Raise ValueError naming the first invalid field.");
   params.def_property_readonly("effective_inertia", &Params::effective_inertia, "I actually used, kg m^2");
@@ -40,13 +47,13 @@ void bind_params(py::module_& m) {
   params.def(py::pickle(
       [](const Params& p) {
         py::dict d;
-        for_each_field([&](const char* name, auto member, const char*, const Range&) { d[name] = p.*member; });
+        for_each_field([&](const char* name, auto member, const char*, const Range&) { d[name] = field(p, member); });
         return d;
       },
       [](py::dict d) {
         Params p;
         for_each_field([&](const char* name, auto member, const char*, const Range&) {
-          if (d.contains(name)) p.*member = d[name].cast<std::remove_reference_t<decltype(p.*member)>>();
+          if (d.contains(name)) field(p, member) = d[name].cast<std::remove_reference_t<decltype(field(p, member))>>();
         });
         return p;
       }));

@@ -133,7 +133,7 @@ void bind_simulate(py::module_& m) {
           if (p.ml_axis) {
             if (ml_gains.is_none()) throw py::value_error("the model has the ML axis: give ml_gains (kp, kd, ki)");
             const DoubleArray g = checked_values(ml_gains, 3, "ml_gains");
-            controller.with_ml(g.data()[0], g.data()[1], g.data()[2], p.ml_tau_max, p.axis_observation_dim());
+            controller.with_ml(g.data()[0], g.data()[1], g.data()[2], p.axis(1).tau_max, p.axis_observation_dim());
           } else if (!ml_gains.is_none()) {
             throw py::value_error("ml_gains given, but the model has no ML axis (ml_axis is off)");
           }

@@ -104,8 +104,8 @@ class Context {
   static double* member(const std::string& name, Params& p) {
     double* out = nullptr;
     for_each_field([&](const char* n, auto m, const char*, const Range&) {
-      if constexpr (std::is_same_v<std::remove_reference_t<decltype(p.*m)>, double>) {
-        if (name == n) out = &(p.*m);
+      if constexpr (std::is_same_v<std::remove_reference_t<decltype(field(p, m))>, double>) {
+        if (name == n) out = &field(p, m);
       }
     });
     return out;

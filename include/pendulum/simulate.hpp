@@ -43,18 +43,7 @@ inline constexpr AxisColumn kAxisColumns[] = {
 };
 inline constexpr int kAxisColumnCount = static_cast<int>(std::size(kAxisColumns));
 
-namespace detail {
-constexpr std::array<std::array<SignalText, kMaxAxes>, kAxisColumnCount> column_texts() {
-  std::array<std::array<SignalText, kMaxAxes>, kAxisColumnCount> t{};
-  for (int i = 0; i < kAxisColumnCount; ++i) {
-    for (int axis = 0; axis < kMaxAxes; ++axis) {
-      t[i][axis] = {suffixed_name(kAxisColumns[i].name, axis), axis_description(kAxisColumns[i].doc, axis)};
-    }
-  }
-  return t;
-}
-inline constexpr auto kColumnTexts = column_texts();
-}  // namespace detail
+inline constexpr auto kColumnTexts = spell_per_axis(kAxisColumns, NameRule::suffix, DocRule::adjective);
 
 // Calls f(name, axis, unit, description, value(const TrajectoryRow&)) for every column, in order:
 // t, each axis's state and action (AP's, then ML's), the signals (for_each_signal), the reward.
@@ -67,7 +56,7 @@ void for_each_column(F&& f) {
   for (int axis = 0; axis < kMaxAxes; ++axis) {
     for (int i = 0; i < kAxisColumnCount; ++i) {
       const auto member = kAxisColumns[i].member;
-      const detail::SignalText& text = detail::kColumnTexts[i][axis];
+      const SpelledText& text = kColumnTexts[i][axis];
       f(text.name.c_str(), axis, kAxisColumns[i].unit, text.doc.c_str(),
         [axis, member](const TrajectoryRow& r) { return r.axis[axis].*member; });
     }

@@ -78,7 +78,7 @@ void read_section(const json& j, const std::string& section, Struct& s, Fields&&
     }
   }
   fields([&](const char* name, auto member, auto&&...) {
-    if (j.contains(name)) reader.read(j.at(name), s.*member, section + "." + name);
+    if (j.contains(name)) reader.read(j.at(name), pendulum::field(s, member), section + "." + name);
   });
 }
 
@@ -194,7 +194,7 @@ std::string config_to_json(const Config& c) {
   ordered_json j;
   for_each_section(c, [&](const char* section, const auto& s, auto fields) {
     ordered_json out = ordered_json::object();
-    fields([&](const char* name, auto member, auto&&...) { out[name] = s.*member; });
+    fields([&](const char* name, auto member, auto&&...) { out[name] = pendulum::field(s, member); });
     j[section] = out;
   });
   return j.dump(2) + "\n";

@@ -82,7 +82,7 @@ void validate(const Config& c) {
   for_each_section(c, [&](const std::string& section, const auto& s, auto fields) {
     if (section == "env") return;  // pendulum::validate, above
     fields([&](const char* name, auto member, const char*, const Rule& rule) {
-      Checker{section + "." + name, rule}(s.*member);
+      Checker{section + "." + name, rule}(pendulum::field(s, member));
     });
   });
   // The rules that relate fields.

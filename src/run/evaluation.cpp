@@ -67,7 +67,7 @@ EvalResult evaluate_classical(const pendulum::Params& params, const ClassicalGai
   // A fresh controller per episode: its integral starts at zero.
   pendulum::ClassicalController c(gains.kp * mgl, gains.kd * mgl, gains.ki * mgl, params.tau_max, params.dt);
   if (params.ml_axis) {
-    c.with_ml(gains.kp_ml * mgl, gains.kd_ml * mgl, gains.ki_ml * mgl, params.ml_tau_max, params.axis_observation_dim());
+    c.with_ml(gains.kp_ml * mgl, gains.kd_ml * mgl, gains.ki_ml * mgl, params.axis(1).tau_max, params.axis_observation_dim());
   }
   auto policy = [&, controller = c](
                     const double* obs, int step, double* action) mutable {

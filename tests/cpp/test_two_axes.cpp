@@ -24,9 +24,10 @@ Params noisy() {
   return p;
 }
 Params with_ml_values(Params p) {  // ML fields away from their defaults
-  p.ml_damping = 3, p.ml_stiffness = 500, p.ml_tau_max = 90, p.ml_noise_amplitude = 0.5, p.ml_slow_disturbance = 0.7;
-  p.ml_slow_time_constant = 4, p.ml_sensory_noise_theta = 3e-4, p.ml_sensory_noise_omega = 2e-3;
-  p.ml_theta_max = 0.3, p.ml_theta0_max = 0.02, p.ml_omega0_max = 0.01;
+  AxisParams& ml = p.axis(1);
+  ml.damping = 3, ml.stiffness = 500, ml.tau_max = 90, ml.noise_amplitude = 0.5, ml.slow_disturbance = 0.7;
+  ml.slow_time_constant = 4, ml.sensory_noise_theta = 3e-4, ml.sensory_noise_omega = 2e-3;
+  ml.theta_max = 0.3, ml.theta0_max = 0.02, ml.omega0_max = 0.01;
   return p;
 }
 std::vector<double> rows(const Trajectory& tr) {
@@ -112,8 +113,8 @@ TEST_CASE("ML axis on: AP is the one-axis model, ML the one-axis model of ml_par
 TEST_CASE("termination when either axis exceeds its limit", "[two_axes]") {
   Params p;
   p.ml_axis = true;
-  p.ml_theta_max = 0.1, p.ml_theta0_max = 0.0, p.theta0_max = 0.0, p.omega0_max = 0.0, p.ml_omega0_max = 0.0;
-  p.noise_amplitude = 0.0, p.ml_noise_amplitude = 0.0;
+  p.axis(1).theta_max = 0.1, p.axis(1).theta0_max = 0.0, p.theta0_max = 0.0, p.omega0_max = 0.0;
+  p.axis(1).omega0_max = 0.0, p.noise_amplitude = 0.0, p.axis(1).noise_amplitude = 0.0;
   Environment env(p, 0);
   const double push[2] = {0.0, 1.0};  // full ML torque, none in AP
   bool done = false;
@@ -134,7 +135,7 @@ TEST_CASE("the classical controller runs each axis on its own part of the observ
   p.ml_axis = true;
   const Model m(p);
   ClassicalController c(1000, 300, 50, p.tau_max, p.dt);
-  c.with_ml(800, 200, 0, p.ml_tau_max, p.axis_observation_dim());
+  c.with_ml(800, 200, 0, p.axis(1).tau_max, p.axis_observation_dim());
   ClassicalController ap_only(1000, 300, 50, p.tau_max, p.dt);
   std::vector<double> obs(m.observation_dim());
   for (std::size_t i = 0; i < obs.size(); ++i) obs[i] = 0.001 * (i + 1);
@@ -142,7 +143,7 @@ TEST_CASE("the classical controller runs each axis on its own part of the observ
   c(obs.data(), 0, a), ap_only(obs.data(), 0, b);
   CHECK(a[0] == b[0]);
   const double* y = obs.data() + p.axis_observation_dim();
-  CHECK(a[1] == Approx((-800 * y[0] - 200 * y[1]) / p.ml_tau_max).epsilon(1e-14));
+  CHECK(a[1] == Approx((-800 * y[0] - 200 * y[1]) / p.axis(1).tau_max).epsilon(1e-14));
 }
 
 TEST_CASE("a two-axis odd MLP is odd per axis and survives its file", "[two_axes][mlp]") {
@@ -177,16 +178,17 @@ TEST_CASE("a two-axis odd MLP is odd per axis and survives its file", "[two_axes
 }
 
 TEST_CASE("each ML field stands for the AP field of its name, and validation names it", "[two_axes][params]") {
-  std::map<const void*, std::string> names;  // member offsets in a Params, by address
+  std::map<const void*, std::string> names;  // fields in a Params, by address
   Params p;
-  for_each_field([&](const char* name, auto member, const char*, const Range&) { names[&(p.*member)] = name; });
-  for (const auto& [ap, ml] : kMlFieldPairs) {
-    REQUIRE(names.count(&(p.*ap)) == 1);
-    REQUIRE(names.count(&(p.*ml)) == 1);
-    CHECK(names[&(p.*ml)] == "ml_" + names[&(p.*ap)]);
+  for_each_field([&](const char* name, auto member, const char*, const Range&) { names[&field(p, member)] = name; });
+  for (const AxisField& a : kAxisFields) {
+    REQUIRE(names.count(&(p.axis(0).*a.member)) == 1);
+    REQUIRE(names.count(&(p.axis(1).*a.member)) == 1);
+    CHECK(names[&(p.axis(0).*a.member)] == a.name);
+    CHECK(names[&(p.axis(1).*a.member)] == std::string("ml_") + a.name);
   }
   Params bad;
-  bad.ml_theta0_max = 0.5, bad.ml_theta_max = 0.3;
+  bad.axis(1).theta0_max = 0.5, bad.axis(1).theta_max = 0.3;
   try {
     validate(bad);
     FAIL("no error");

@@ -89,7 +89,7 @@ TEST_CASE("closed eyes weight the seen state by eyes_closed_weight_*; open eyes 
   // The ML axis shares the eyes and their weights (Params::ml_params): its seen state scales too.
   p.eyes_closed = weighted.eyes_closed = true;
   p.ml_axis = weighted.ml_axis = true;
-  p.ml_sensory_noise_omega = weighted.ml_sensory_noise_omega = 0.004;
+  p.axis(1).sensory_noise_omega = weighted.axis(1).sensory_noise_omega = 0.004;
   check_weighted(p, weighted, p.axis_observation_dim(), 0.8, 0.6, {0.01, -0.01});
   weighted.eyes_closed_weight_omega = 0.0;
   CHECK_THROWS_WITH(validate(weighted), Catch::Contains("eyes_closed_weight_omega"));

@@ -79,22 +79,7 @@ struct SignalValue {
   constexpr double operator()(const StepOutcome& o) const { return o.axis[axis].*member; }
 };
 
-namespace detail {
-struct SignalText {
-  AxisText<48> name;
-  AxisText<160> doc;
-};
-constexpr std::array<std::array<SignalText, kMaxAxes>, kAxisSignalCount> signal_texts() {
-  std::array<std::array<SignalText, kMaxAxes>, kAxisSignalCount> t{};
-  for (int i = 0; i < kAxisSignalCount; ++i) {
-    for (int axis = 0; axis < kMaxAxes; ++axis) {
-      t[i][axis] = {suffixed_name(kAxisSignals[i].name, axis), axis_description(kAxisSignals[i].doc, axis)};
-    }
-  }
-  return t;
-}
-inline constexpr auto kSignalTexts = signal_texts();
-}  // namespace detail
+inline constexpr auto kSignalTexts = spell_per_axis(kAxisSignals, NameRule::suffix, DocRule::adjective);
 
 // Calls f(name, axis, value(const StepOutcome&), unit, description) for every per-step signal,
 // axis by axis (AP's, then ML's): the one list that batch outputs, trajectories, the bindings'
@@ -106,7 +91,7 @@ constexpr void for_each_signal(F&& f) {
     for (int i = 0; i < kAxisSignalCount; ++i) {
       const AxisSignal& s = kAxisSignals[i];
       if (axis >= s.axes) continue;
-      const detail::SignalText& text = detail::kSignalTexts[i][axis];
+      const SpelledText& text = kSignalTexts[i][axis];
       f(text.name.c_str(), axis, SignalValue{axis, s.member}, s.unit, text.doc.c_str());
     }
   }

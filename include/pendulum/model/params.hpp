@@ -2,10 +2,14 @@
 // the model/state split). Equations and defaults: shared/spec/model.md.
 #pragma once
 
+#include <array>
 #include <cmath>
+#include <cstddef>
 #include <cstdio>
+#include <iterator>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <utility>
 
 #include "pendulum/model/axis.hpp"
@@ -14,25 +18,35 @@ namespace pendulum {
 
 inline constexpr double kPi = 3.14159265358979323846;
 
-struct Params {
+// What each axis has for itself: its passive ankle (or hip) mechanics, torque limit, motor noise,
+// slow disturbance, sensory noise, fall limit and reset range. Params is the AP axis's (its base)
+// plus the other axes' (Params::other_axes); the list of these fields is kAxisFields.
+struct AxisParams {
+  double damping = 0.8;      // passive ankle damping b, N m s/rad
+  double stiffness = 8.0;    // passive ankle stiffness k, N m/rad
+  double tau_max = 300.0;                    // torque at action +-1, N m
+  double noise_amplitude = 6.324555320336759;  // motor noise SD c, N m (sqrt(40))
+  double slow_disturbance = 0.0;     // SD c_slow of the slow disturbance torque z, N m (0 = off)
+  double slow_time_constant = 10.0;  // correlation time T_slow of z, s
+  double sensory_noise_theta = 0.0;  // SD s_theta of white noise on the seen lean, rad
+  double sensory_noise_omega = 0.0;  // SD s_omega of white noise on the seen angular velocity, rad/s
+  double theta_max = kPi / 8.0;     // termination when |theta| exceeds this, rad
+  double theta0_max = 5.0 * kPi / 180.0;  // reset draws theta_0 ~ U(-theta0_max, theta0_max), rad
+  double omega0_max = 0.0625;       // reset draws omega_0 ~ U(-omega0_max, omega0_max), rad/s
+};
+
+// The model's parameters. The inherited AxisParams are the AP axis's.
+struct Params : AxisParams {
   // Body and ankle, spec "Body and ankle".
   double mass = 65.0;        // body mass above the ankle, kg
   double length = 1.1;       // ankle to centre of mass, m
   double gravity = 9.8;      // gravitational acceleration, m/s^2
   double inertia = 0.0;      // moment of inertia about the ankle, kg m^2; 0 = point mass m*l^2
-  double damping = 0.8;      // passive ankle damping b, N m s/rad
-  double stiffness = 8.0;    // passive ankle stiffness k, N m/rad
   // Torque channel, spec "Controller torque, noise and filter".
-  double tau_max = 300.0;                    // torque at action +-1, N m
-  double noise_amplitude = 6.324555320336759;  // motor noise SD c, N m (sqrt(40))
   double filter_factor = 0.83;               // first-order filter lambda, dimensionless in (0, 1]
   double muscle_time_constant = 0.0;         // T_m, s; > 0 replaces filter_factor by 1 - exp(-dt/T_m)
   // Sensory feedback and slow disturbance, spec "Sensory feedback and slow disturbance".
-  double slow_disturbance = 0.0;     // SD c_slow of the slow disturbance torque z, N m (0 = off)
-  double slow_time_constant = 10.0;  // correlation time T_slow of z, s
   double sensory_delay = 0.0;        // the controller sees the state of round(sensory_delay/dt) steps ago, s
-  double sensory_noise_theta = 0.0;  // SD s_theta of white noise on the seen lean, rad
-  double sensory_noise_omega = 0.0;  // SD s_omega of white noise on the seen angular velocity, rad/s
   double sensory_noise_time_constant = 0.0;  // correlation time of the sensory noise, s (0 = white)
   // Vision and tremor, beyond the spec: a visual channel fused with the one above by reliability
   // (inverse variance, seen_noise()),
@@ -48,13 +62,10 @@ struct Params {
   double tremor_frequency = 5.0;     // its frequency f, Hz
   // Integration and episode, spec "Integration" and "Observation, reward, episode".
   double dt = 0.01;                 // RK4 step, s
-  double theta_max = kPi / 8.0;     // termination when |theta| exceeds this, rad
   int max_steps = 1000;             // truncation after this many steps, steps
   double w_theta = 1.0;             // reward weight on theta^2, 1/rad^2
   double w_omega = 0.1;             // reward weight on omega^2, s^2/rad^2
   double w_tau = 0.0;               // reward weight on (tau_nc/tau_max)^2, dimensionless
-  double theta0_max = 5.0 * kPi / 180.0;  // reset draws theta_0 ~ U(-theta0_max, theta0_max), rad
-  double omega0_max = 0.0625;       // reset draws omega_0 ~ U(-omega0_max, omega0_max), rad/s
   bool observe_torque = false;      // append the previous applied torque tau(t-1), N m (not delayed), to the observation
   bool observe_efference = false;   // append the last d actions a(t-d) .. a(t-1) (efference copy)
   // Medio-lateral axis: a second inverted pendulum of the same body in the frontal
@@ -63,17 +74,11 @@ struct Params {
   // shares the body (mass, length, inertia), the muscle filter, the sensory delay and its noise's
   // correlation time, the visual channel, dt, the episode and the reward weights. Off: the AP model.
   bool ml_axis = false;              // add the ML axis: 2 actions, [AP obs, ML obs], AP draws then ML draws
-  double ml_damping = 0.8;           // passive ML damping b_ml, N m s/rad
-  double ml_stiffness = 8.0;         // passive ML stiffness k_ml, N m/rad
-  double ml_tau_max = 300.0;         // ML torque at action +-1, N m
-  double ml_noise_amplitude = 6.324555320336759;  // ML motor noise SD c_ml, N m
-  double ml_slow_disturbance = 0.0;  // SD of the ML slow disturbance torque, N m (0 = off)
-  double ml_slow_time_constant = 10.0;  // its correlation time, s
-  double ml_sensory_noise_theta = 0.0;  // SD of the noise on the seen ML lean, rad
-  double ml_sensory_noise_omega = 0.0;  // SD of the noise on the seen ML angular velocity, rad/s
-  double ml_theta_max = kPi / 8.0;   // termination when |theta_ml| exceeds this, rad
-  double ml_theta0_max = 5.0 * kPi / 180.0;  // reset draws theta_ml,0 ~ U(-ml_theta0_max, ml_theta0_max), rad
-  double ml_omega0_max = 0.0625;     // reset draws omega_ml,0 ~ U(-ml_omega0_max, ml_omega0_max), rad/s
+  AxisParams other_axes[kMaxAxes - 1];  // the axes after AP: [0] the ML axis's (fields ml_damping, ...)
+
+  // One axis's own parameters: 0 the AP axis's (this object's base), 1 the ML axis's.
+  AxisParams& axis(int a) { return a == 0 ? *this : other_axes[a - 1]; }
+  const AxisParams& axis(int a) const { return a == 0 ? *this : other_axes[a - 1]; }
 
   // Moment of inertia actually used, kg m^2.
   double effective_inertia() const { return inertia > 0.0 ? inertia : mass * length * length; }
@@ -192,12 +197,71 @@ inline constexpr double inf = INFINITY;
 inline constexpr Range flag{0.0, 1.0};
 }  // namespace range
 
-// Calls f(name, member pointer, description with unit, valid range) for every field, in
-// declaration order. The one list that JSON configs, validation, the Python bindings and
-// Gymnasium keywords share.
+// A field each axis has (AxisParams), with its description on the AP axis and its range on every
+// axis: the one list of them, from which for_each_field takes the AP entries and every other axis's.
+struct AxisField {
+  const char* name;
+  double AxisParams::*member;
+  const char* doc;
+  Range range;
+};
+inline constexpr AxisField kAxisFields[] = {
+    {"damping", &AxisParams::damping, "passive ankle damping b, N m s/rad", Range{0.0, 1e4}},
+    {"stiffness", &AxisParams::stiffness, "passive ankle stiffness k, N m/rad", Range{0.0, 1e5}},
+    {"tau_max", &AxisParams::tau_max, "controller torque at action +-1, N m", Range{0.0, 1e4, true, false}},
+    {"noise_amplitude", &AxisParams::noise_amplitude, "motor noise standard deviation c, N m", Range{0.0, 1000.0}},
+    {"slow_disturbance", &AxisParams::slow_disturbance, "standard deviation c_slow of the slow disturbance torque, N m",
+     Range{0.0, 1000.0}},
+    {"slow_time_constant", &AxisParams::slow_time_constant, "correlation time T_slow of the slow disturbance, s",
+     Range{0.0, 1e4, true, false}},
+    // Sensory noise: 1 rad and 10 rad/s are already far beyond any sense of lean.
+    {"sensory_noise_theta", &AxisParams::sensory_noise_theta, "standard deviation of the noise on the seen lean, rad",
+     Range{0.0, 1.0}},
+    {"sensory_noise_omega", &AxisParams::sensory_noise_omega,
+     "standard deviation of the noise on the seen angular velocity, rad/s", Range{0.0, 10.0}},
+    {"theta_max", &AxisParams::theta_max, "termination lean |theta|, rad", Range{0.0, kPi / 2, true, false}},
+    // Below theta_max (validate); 10 rad/s at the start would carry any body past the fall.
+    {"theta0_max", &AxisParams::theta0_max, "reset draws theta_0 ~ U(-theta0_max, theta0_max), rad",
+     Range{0.0, kPi / 2}},
+    {"omega0_max", &AxisParams::omega0_max, "reset draws omega_0 ~ U(-omega0_max, omega0_max), rad/s",
+     Range{0.0, 10.0}},
+};
+inline constexpr std::size_t kAxisFieldCount = std::size(kAxisFields);
+
+// Another axis's value of a per-axis field: p.axis(axis).*member.
+struct AxisMember {
+  int axis;
+  double AxisParams::*member;
+  double& operator()(Params& p) const { return p.axis(axis).*member; }
+  const double& operator()(const Params& p) const { return p.axis(axis).*member; }
+};
+
+// The field `member` of p (a member pointer or an AxisMember, as for_each_field gives it).
+template <class P, class M>
+decltype(auto) field(P& p, M member) {
+  if constexpr (std::is_member_object_pointer_v<M>) {
+    return (p.*member);
+  } else {
+    return member(p);
+  }
+}
+
+inline constexpr auto kAxisFieldTexts = spell_per_axis(kAxisFields, NameRule::prefix, DocRule::label);
+
+// Calls f(name, member, description with unit, valid range) for every field. The one list that
+// JSON configs, validation, the Python bindings and Gymnasium keywords share. member is a
+// pointer to a member of Params (or of its AP AxisParams), or for another axis's field an
+// AxisMember: field(p, member) reaches either. The other axes' fields follow ml_axis, named and
+// described by axis.hpp's rule from kAxisFields (ml_damping, ...).
 template <class F>
 void for_each_field(F&& f) {
   using namespace range;
+  // The AP axis's entry of a per-axis field (kAxisFields), at its place in the list.
+  auto ap = [&](double AxisParams::*member) {
+    for (const AxisField& a : kAxisFields) {
+      if (a.member == member) f(a.name, member, a.doc, a.range);
+    }
+  };
   // Each range holds every person (and the thesis's model) with room to spare, and stops values
   // that no body has before they reach the integrator: a child to a heavy adult, ankle
   // torques of a few hundred N m (m g l is about 700 N m), sway of a few degrees.
@@ -205,26 +269,21 @@ void for_each_field(F&& f) {
   f("length", &Params::length, "ankle to centre of mass, m", Range{0.0, 3.0, true, false});
   f("gravity", &Params::gravity, "gravitational acceleration, m/s^2", Range{0.0, 30.0, true, false});
   f("inertia", &Params::inertia, "moment of inertia about the ankle, kg m^2; 0 = point mass m*l^2", Range{0.0, 5000.0});
-  f("damping", &Params::damping, "passive ankle damping b, N m s/rad", Range{0.0, 1e4});
-  f("stiffness", &Params::stiffness, "passive ankle stiffness k, N m/rad", Range{0.0, 1e5});
-  f("tau_max", &Params::tau_max, "controller torque at action +-1, N m", Range{0.0, 1e4, true, false});
-  f("noise_amplitude", &Params::noise_amplitude, "motor noise standard deviation c, N m", Range{0.0, 1000.0});
+  ap(&AxisParams::damping);
+  ap(&AxisParams::stiffness);
+  ap(&AxisParams::tau_max);
+  ap(&AxisParams::noise_amplitude);
   f("filter_factor", &Params::filter_factor, "first-order torque filter factor lambda, dimensionless",
     Range{0.0, 1.0, true, false});
   f("muscle_time_constant", &Params::muscle_time_constant,
     "muscle activation time constant T_m, s; > 0 sets lambda = 1 - exp(-dt/T_m), 0 = use filter_factor",
     Range{0.0, 10.0});
-  f("slow_disturbance", &Params::slow_disturbance, "standard deviation c_slow of the slow disturbance torque, N m",
-    Range{0.0, 1000.0});
-  f("slow_time_constant", &Params::slow_time_constant, "correlation time T_slow of the slow disturbance, s",
-    Range{0.0, 1e4, true, false});
+  ap(&AxisParams::slow_disturbance);
+  ap(&AxisParams::slow_time_constant);
   f("sensory_delay", &Params::sensory_delay, "sensory delay; the controller sees the state of d = round(delay/dt) "
     "steps ago, s", Range{0.0, 2.0});
-  // Sensory noise: 1 rad and 10 rad/s are already far beyond any sense of lean.
-  f("sensory_noise_theta", &Params::sensory_noise_theta, "standard deviation of the noise on the seen lean, rad",
-    Range{0.0, 1.0});
-  f("sensory_noise_omega", &Params::sensory_noise_omega,
-    "standard deviation of the noise on the seen angular velocity, rad/s", Range{0.0, 10.0});
+  ap(&AxisParams::sensory_noise_theta);
+  ap(&AxisParams::sensory_noise_omega);
   f("sensory_noise_time_constant", &Params::sensory_noise_time_constant,
     "correlation time of the sensory noise (a first-order autoregression with the same SD), s; 0 = white",
     Range{0.0, 1e4});
@@ -245,14 +304,13 @@ void for_each_field(F&& f) {
   f("tremor_frequency", &Params::tremor_frequency, "frequency f of the rest-tremor torque, Hz", Range{0.0, 50.0, true, false});
   // RK4 resolves the body's time scales (about 0.5 s) and the muscle's (tens of ms) below 0.1 s.
   f("dt", &Params::dt, "RK4 integration step, s", Range{0.0, 0.1, true, false});
-  f("theta_max", &Params::theta_max, "termination lean |theta|, rad", Range{0.0, kPi / 2, true, false});
+  ap(&AxisParams::theta_max);
   f("max_steps", &Params::max_steps, "truncation after this many steps, steps", Range{1.0, 2147483647.0});
   f("w_theta", &Params::w_theta, "reward weight on theta^2, 1/rad^2", Range{0.0, 1e4});
   f("w_omega", &Params::w_omega, "reward weight on omega^2, s^2/rad^2", Range{0.0, 1e4});
   f("w_tau", &Params::w_tau, "reward weight on (tau_nc/tau_max)^2, dimensionless", Range{0.0, 1e4});
-  // Below theta_max (validate); 10 rad/s at the start would carry any body past the fall.
-  f("theta0_max", &Params::theta0_max, "reset draws theta_0 ~ U(-theta0_max, theta0_max), rad", Range{0.0, kPi / 2});
-  f("omega0_max", &Params::omega0_max, "reset draws omega_0 ~ U(-omega0_max, omega0_max), rad/s", Range{0.0, 10.0});
+  ap(&AxisParams::theta0_max);
+  ap(&AxisParams::omega0_max);
   f("observe_torque", &Params::observe_torque,
     "append the previous applied torque tau(t-1), N m, to the observation (the muscle's own state: not delayed)",
     flag);
@@ -260,48 +318,18 @@ void for_each_field(F&& f) {
     "append the last d actions a(t-d) .. a(t-1), dimensionless, to the observation (efference copy)", flag);
   f("ml_axis", &Params::ml_axis,
     "add the medio-lateral axis (a second, decoupled pendulum): 2 actions, observation [AP, ML]", flag);
-  // The ML axis: its AP field's range.
-  f("ml_damping", &Params::ml_damping, "passive medio-lateral damping b_ml, N m s/rad", Range{0.0, 1e4});
-  f("ml_stiffness", &Params::ml_stiffness, "passive medio-lateral stiffness k_ml, N m/rad", Range{0.0, 1e5});
-  f("ml_tau_max", &Params::ml_tau_max, "medio-lateral controller torque at action +-1, N m",
-    Range{0.0, 1e4, true, false});
-  f("ml_noise_amplitude", &Params::ml_noise_amplitude, "medio-lateral motor noise standard deviation c_ml, N m",
-    Range{0.0, 1000.0});
-  f("ml_slow_disturbance", &Params::ml_slow_disturbance,
-    "standard deviation of the medio-lateral slow disturbance torque, N m", Range{0.0, 1000.0});
-  f("ml_slow_time_constant", &Params::ml_slow_time_constant,
-    "correlation time of the medio-lateral slow disturbance, s", Range{0.0, 1e4, true, false});
-  f("ml_sensory_noise_theta", &Params::ml_sensory_noise_theta,
-    "standard deviation of the noise on the seen medio-lateral lean, rad", Range{0.0, 1.0});
-  f("ml_sensory_noise_omega", &Params::ml_sensory_noise_omega,
-    "standard deviation of the noise on the seen medio-lateral angular velocity, rad/s", Range{0.0, 10.0});
-  f("ml_theta_max", &Params::ml_theta_max, "termination medio-lateral lean |theta_ml|, rad",
-    Range{0.0, kPi / 2, true, false});
-  f("ml_theta0_max", &Params::ml_theta0_max, "reset draws theta_ml,0 ~ U(-ml_theta0_max, ml_theta0_max), rad",
-    Range{0.0, kPi / 2});
-  f("ml_omega0_max", &Params::ml_omega0_max, "reset draws omega_ml,0 ~ U(-ml_omega0_max, ml_omega0_max), rad/s",
-    Range{0.0, 10.0});
+  for (int axis = 1; axis < kMaxAxes; ++axis) {
+    for (std::size_t i = 0; i < kAxisFieldCount; ++i) {
+      const SpelledText& text = kAxisFieldTexts[i][axis];
+      f(text.name.c_str(), AxisMember{axis, kAxisFields[i].member}, text.doc.c_str(), kAxisFields[i].range);
+    }
+  }
 }
-
-// The ML axis's fields and the AP fields they stand for in Params::ml_params(), in pairs.
-inline constexpr std::pair<double Params::*, double Params::*> kMlFieldPairs[] = {
-    {&Params::damping, &Params::ml_damping},
-    {&Params::stiffness, &Params::ml_stiffness},
-    {&Params::tau_max, &Params::ml_tau_max},
-    {&Params::noise_amplitude, &Params::ml_noise_amplitude},
-    {&Params::slow_disturbance, &Params::ml_slow_disturbance},
-    {&Params::slow_time_constant, &Params::ml_slow_time_constant},
-    {&Params::sensory_noise_theta, &Params::ml_sensory_noise_theta},
-    {&Params::sensory_noise_omega, &Params::ml_sensory_noise_omega},
-    {&Params::theta_max, &Params::ml_theta_max},
-    {&Params::theta0_max, &Params::ml_theta0_max},
-    {&Params::omega0_max, &Params::ml_omega0_max},
-};
 
 inline Params Params::ml_params() const {
   Params q = *this;
   q.ml_axis = false;
-  for (const auto& [ap, ml] : kMlFieldPairs) q.*ap = this->*ml;
+  static_cast<AxisParams&>(q) = axis(1);
   q.tremor_amplitude = 0.0;
   return q;
 }
@@ -335,11 +363,16 @@ inline constexpr int kMaxDelaySteps = 1000;
 // that relate two fields.
 inline void validate(const Params& p) {
   for_each_field([&](const char* name, auto member, const char* /*doc*/, const Range& r) {
-    const double v = static_cast<double>(p.*member);
+    const double v = static_cast<double>(field(p, member));
     if (!r.contains(v)) detail::reject(name, v, "in " + r.text());
   });
-  if (p.theta0_max >= p.theta_max) detail::reject("theta0_max", p.theta0_max, "below theta_max (rad)");
-  if (p.ml_theta0_max >= p.ml_theta_max) detail::reject("ml_theta0_max", p.ml_theta0_max, "below ml_theta_max (rad)");
+  for (int axis = 0; axis < kMaxAxes; ++axis) {
+    const AxisParams& a = p.axis(axis);
+    if (a.theta0_max >= a.theta_max) {
+      detail::reject(prefixed_name("theta0_max", axis).c_str(), a.theta0_max,
+                     std::string("below ") + prefixed_name("theta_max", axis).c_str() + " (rad)");
+    }
+  }
   if (p.tremor_amplitude > 0.0 && p.tremor_frequency * p.dt >= 0.5) {
     detail::reject("tremor_frequency", p.tremor_frequency, "below the Nyquist frequency 1/(2 dt) (Hz)");
   }
