@@ -32,7 +32,7 @@ EvalResult evaluate(const pendulum::Params& params, Policy&& policy, int episode
     ++survived;
     double mean = 0.0, path = 0.0;
     const int n = static_cast<int>(tr.size()) - skip;
-    auto cop = [&](int k) { return tr.rows[static_cast<std::size_t>(k)].outcome.cop; };
+    auto cop = [&](int k) { return tr.rows[static_cast<std::size_t>(k)].outcome.axis[0].cop; };
     for (int k = skip; k < static_cast<int>(tr.size()); ++k) mean += cop(k);
     mean /= n;
     double ss = 0.0;
@@ -67,7 +67,7 @@ EvalResult evaluate_classical(const pendulum::Params& params, const ClassicalGai
   // A fresh controller per episode: its integral starts at zero.
   pendulum::ClassicalController c(gains.kp * mgl, gains.kd * mgl, gains.ki * mgl, params.tau_max, params.dt);
   if (params.ml_axis) {
-    c.with_ml(gains.kp_ml * mgl, gains.kd_ml * mgl, gains.ki_ml * mgl, params.ml_tau_max, params.axis_observation_dim());
+    c.with_ml(gains.kp_ml * mgl, gains.kd_ml * mgl, gains.ki_ml * mgl, params.axis(1).tau_max, params.axis_observation_dim());
   }
   auto policy = [&, controller = c](
                     const double* obs, int step, double* action) mutable {
