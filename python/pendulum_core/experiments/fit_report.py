@@ -12,7 +12,6 @@ from ..analysis import plots
 from ..analysis.reference import MEASURES as MEASURE_LABELS
 from ..analysis.markdown import fmt, markdown_to_html, md_text
 from .runs import reference_controller
-from ..model.simulation import simulate
 from . import protocol
 
 
