@@ -123,6 +123,35 @@ void bind_simulate(py::module_& m) {
         py::arg("stop_on_fall") = true,
         std::string(sim_doc).append(" A context policy: the actor sees the observation, then `inputs` (the "
                                     "context's normalised values, Context.inputs).").c_str());
+  m.def("simulate_linear",
+        [](const Params& p, py::handle F, py::handle E, py::handle H, py::handle D, py::handle Z, int n_steps,
+           std::uint64_t seed, py::object xi, py::object theta0, py::object omega0, bool stop_on_fall) {
+          const DoubleArray d = checked_matrix(D, p.action_dim(), p.observation_dim(), "D");
+          const DoubleArray f = DoubleArray::ensure(F);
+          if (!f || f.ndim() != 2 || f.shape(0) != f.shape(1)) {
+            throw py::value_error("F must be a square matrix (n, n), got " + (f ? shape_text(f) : std::string("no array")));
+          }
+          check_finite(f, "F");
+          const py::ssize_t n = f.shape(0);
+          const DoubleArray e = checked_matrix(E, n, p.observation_dim(), "E");
+          const DoubleArray h = checked_matrix(H, p.action_dim(), n, "H");
+          const DoubleArray z = checked_matrix(Z, n, p.observation_dim(), "Z");
+          const auto eigen = [](const DoubleArray& a, py::ssize_t rows, py::ssize_t cols) {
+            return Eigen::MatrixXd(Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic,
+                                                                    Eigen::RowMajor>>(a.data(), rows, cols));
+          };
+          LinearController c(eigen(f, n, n), eigen(e, n, p.observation_dim()),
+                             eigen(h, p.action_dim(), n), eigen(d, p.action_dim(), p.observation_dim()),
+                             eigen(z, n, p.observation_dim()));
+          return run_simulation(p, std::move(c), n_steps, seed, xi, theta0, omega0, stop_on_fall);
+        },
+        py::arg("params"), py::arg("F"), py::arg("E"), py::arg("H"), py::arg("D"), py::arg("Z"), py::arg("n_steps"),
+        py::arg("seed") = 0, py::arg("xi") = py::none(), py::arg("theta0") = py::none(),
+        py::arg("omega0") = py::none(), py::arg("stop_on_fall") = true,
+        std::string(sim_doc).append(" A linear controller with a state of its own: a = H z + D y, z' = F z + E y "
+                                    "from z = Z y on the first observation, on the model's observation y; F (n, n), "
+                                    "E and Z (n, observation_dim), H (action_dim, n), D (action_dim, "
+                                    "observation_dim), n >= 0.").c_str());
   m.def("simulate_classical",
         [](const Params& p, py::handle gains, int n_steps, std::uint64_t seed, py::object xi, py::object theta0,
            py::object omega0, bool stop_on_fall) {

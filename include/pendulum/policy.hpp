@@ -6,7 +6,10 @@
 #include <cstddef>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
+
+#include <Eigen/Dense>
 
 #include "pendulum/learning/mlp.hpp"
 #include "pendulum/model/axis.hpp"
@@ -62,6 +65,61 @@ struct ClassicalController {
       a.integral += y[0] * dt;
       action[j] = (-a.gains.kp * y[0] - a.gains.kd * y[1] - a.gains.ki * a.integral) / a.tau_max;
     }
+  }
+};
+
+// A linear time-invariant controller of the observation y, with n_z states of its own:
+//   a[k] = H z[k] + D y[k],   z[k+1] = F z[k] + E y[k],   z[0] = Z y[0]
+// A static linear policy has none (a = D y). The LQG controller of the linearised model
+// (pendulum_core.model.linear) is one: z is its Kalman filter's prediction of the state, and
+// Z y[0] its estimate from the first observation and the reset's law. Shapes: F [n_z, n_z],
+// E and Z [n_z, p], H [m, n_z], D [m, p] for m actions and p observations.
+struct LinearController {
+  Eigen::MatrixXd F, E, H, D, Z;
+  Eigen::VectorXd z;       // [n_z], the controller's state
+  Eigen::VectorXd z_next;  // [n_z], workspace
+  bool started = false;    // z has been set from a first observation
+
+  LinearController(Eigen::MatrixXd F_, Eigen::MatrixXd E_, Eigen::MatrixXd H_, Eigen::MatrixXd D_,
+                   Eigen::MatrixXd Z_ = {})
+      : F(std::move(F_)), E(std::move(E_)), H(std::move(H_)), D(std::move(D_)), Z(std::move(Z_)) {
+    const auto n = F.rows();
+    if (Z.size() == 0) Z = Eigen::MatrixXd::Zero(n, D.cols());
+    const auto shape = [](const Eigen::MatrixXd& x) {
+      return "[" + std::to_string(x.rows()) + ", " + std::to_string(x.cols()) + "]";
+    };
+    if (F.cols() != n || E.rows() != n || E.cols() != D.cols() || H.rows() != D.rows() || H.cols() != n ||
+        Z.rows() != n || Z.cols() != D.cols()) {
+      throw std::invalid_argument("linear controller: F " + shape(F) + ", E " + shape(E) + ", H " + shape(H) +
+                                  ", D " + shape(D) + " and Z " + shape(Z) +
+                                  " must be [n, n], [n, p], [m, n], [m, p] and [n, p]");
+    }
+    if (!F.allFinite() || !E.allFinite() || !H.allFinite() || !D.allFinite() || !Z.allFinite()) {
+      throw std::invalid_argument("linear controller: its matrices must be finite");
+    }
+    z = Eigen::VectorXd::Zero(n);
+    z_next.resize(n);
+  }
+  int observation_dim() const { return static_cast<int>(D.cols()); }
+  int action_dim() const { return static_cast<int>(D.rows()); }
+
+  void reset() {
+    z.setZero();
+    started = false;
+  }
+  void operator()(const double* obs, int /*step*/, double* action) {
+    const Eigen::Map<const Eigen::VectorXd> y(obs, D.cols());
+    Eigen::Map<Eigen::VectorXd> a(action, D.rows());
+    a.noalias() = D * y;
+    if (z.size() == 0) return;
+    if (!started) {
+      z.noalias() = Z * y;
+      started = true;
+    }
+    a.noalias() += H * z;
+    z_next.noalias() = F * z;
+    z_next.noalias() += E * y;
+    z.swap(z_next);
   }
 };
 

@@ -14,7 +14,7 @@ from ._core import (
 )
 from .model.body import Body, body
 from .model.params import load_preset, make_params, param_names, params_from_dict, params_to_dict, preset_names
-from .model.simulation import ClassicalController, ContextPolicy, Trajectory, pd_reference, simulate
+from .model.simulation import ClassicalController, ContextPolicy, LinearController, Trajectory, pd_reference, simulate
 from ._core import load_mlp, save_mlp
 
 __all__ = [
@@ -24,6 +24,7 @@ __all__ = [
     "Context",
     "ContextPolicy",
     "Environment",
+    "LinearController",
     "Mlp",
     "Params",
     "PrioritizedReplayBuffer",

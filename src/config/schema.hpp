@@ -73,6 +73,8 @@ struct TrainConfig {
   int eval_episodes = 5;
   double eval_seconds = 60.0;
   std::int64_t eval_seed = 1000000;
+  // A cost per step that evaluations are also given as a multiple of (0: none).
+  double cost_floor = 0.0;
   // The classical reference controller's gains per axis, m g l units (reference_kp, ..., reference_kp_ml, ...).
   std::array<pendulum::AxisGains, pendulum::kMaxAxes> reference = {pendulum::AxisGains{1.3, 0.3, 0.0},
                                                                    pendulum::AxisGains{1.3, 0.3, 0.0}};
@@ -240,6 +242,10 @@ void for_each_train_field(F&& f) {
   f("eval_seconds", &TrainConfig::eval_seconds, "length of an evaluation episode, s",
     Rule{Range{5.0, 3600.0, true, false}});
   f("eval_seed", &TrainConfig::eval_seed, "evaluation episode i uses seed eval_seed + i", seed);
+  f("cost_floor", &TrainConfig::cost_floor,
+    "cost per step that evaluations are also given as a multiple of, 0 for none (python -m pendulum_core train "
+    "fills in the linearised model's best static linear policy over eval_seconds), 1",
+    Rule{Range{0.0, 1e6}});
   for (int axis = 0; axis < pendulum::kMaxAxes; ++axis) {
     for (std::size_t i = 0; i < std::size(kReferenceGains); ++i) {
       const pendulum::SpelledText& text = kReferenceGainTexts[i][axis];

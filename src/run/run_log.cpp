@@ -64,8 +64,8 @@ ordered_json reference_record(const ClassicalGains& gains, int axes, const EvalR
 }
 
 ordered_json eval_record(std::int64_t step, int episodes, const EvalResult& e, const EvalResult& reference,
-                         const Losses& losses) {
-  return ordered_json{{"type", "eval"},
+                         const Losses& losses, double cost_floor) {
+  ordered_json record{{"type", "eval"},
                       {"step", step},
                       {"episodes", episodes},
                       {"survival", e.survival},
@@ -77,23 +77,36 @@ ordered_json eval_record(std::int64_t step, int episodes, const EvalResult& e, c
                       {"critic_loss", round_sig(losses.critic_mean)},
                       {"actor_loss", round_sig(losses.actor_last)},
                       {"updates", losses.updates}};
+  if (cost_floor > 0) record["cost_vs_floor"] = round_sig(e.mean_cost / cost_floor);
+  return record;
 }
 
-std::string eval_line(std::int64_t step, std::int64_t total_steps, const EvalResult& e, const EvalResult& reference) {
+namespace {
+// ", 3.21x floor", or nothing without a floor.
+std::string floor_text(const EvalResult& e, double cost_floor) {
+  if (!(cost_floor > 0)) return "";
+  char buf[48];
+  std::snprintf(buf, sizeof buf, ", %.2fx floor", e.mean_cost / cost_floor);
+  return buf;
+}
+}  // namespace
+
+std::string eval_line(std::int64_t step, std::int64_t total_steps, const EvalResult& e, const EvalResult& reference,
+                      double cost_floor) {
   char buf[256];
-  std::snprintf(buf, sizeof buf, "step %lld/%lld  eval: survive %.0f%%, cost %.3g (%.2fx reference), COP RMS %.2f mm",
+  std::snprintf(buf, sizeof buf, "step %lld/%lld  eval: survive %.0f%%, cost %.3g (%.2fx reference%s), COP RMS %.2f mm",
                 static_cast<long long>(step), static_cast<long long>(total_steps), 100 * e.survival, e.mean_cost,
-                cost_vs_reference(e, reference), e.cop_rms_mm);
+                cost_vs_reference(e, reference), floor_text(e, cost_floor).c_str(), e.cop_rms_mm);
   return buf;
 }
 
 std::string progress_line(std::int64_t step, std::int64_t total_steps, std::int64_t episodes, const EvalResult* last,
-                          const EvalResult& reference, double rate) {
+                          const EvalResult& reference, double rate, double cost_floor) {
   const double eta = rate > 0 ? (total_steps - step) / rate : 0.0;
-  char evalbuf[96] = "no eval yet";
+  char evalbuf[128] = "no eval yet";
   if (last) {
-    std::snprintf(evalbuf, sizeof evalbuf, "eval: survive %.0f%%, cost %.2fx reference", 100 * last->survival,
-                  cost_vs_reference(*last, reference));
+    std::snprintf(evalbuf, sizeof evalbuf, "eval: survive %.0f%%, cost %.2fx reference%s", 100 * last->survival,
+                  cost_vs_reference(*last, reference), floor_text(*last, cost_floor).c_str());
   }
   char buf[256];
   std::snprintf(buf, sizeof buf, "\r\033[Kstep %lld/%lld  episodes %lld  %s  %.0f steps/s  ETA %s",

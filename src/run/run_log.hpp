@@ -43,14 +43,16 @@ struct Losses {
   double actor_last;   // the last actor update's loss
   std::int64_t updates;  // updates so far
 };
+// cost_floor > 0 adds the cost as a multiple of it (cost_vs_floor; train.cost_floor).
 nlohmann::ordered_json eval_record(std::int64_t step, int episodes, const EvalResult& e, const EvalResult& reference,
-                                   const Losses& losses);
+                                   const Losses& losses, double cost_floor = 0.0);
 
 // The line an evaluation prints where stderr is not a terminal.
-std::string eval_line(std::int64_t step, std::int64_t total_steps, const EvalResult& e, const EvalResult& reference);
+std::string eval_line(std::int64_t step, std::int64_t total_steps, const EvalResult& e, const EvalResult& reference,
+                      double cost_floor = 0.0);
 // The live progress line on a terminal (starts with a carriage return); last: the latest
 // evaluation, or null before the first; rate in steps/s.
 std::string progress_line(std::int64_t step, std::int64_t total_steps, std::int64_t episodes, const EvalResult* last,
-                          const EvalResult& reference, double rate);
+                          const EvalResult& reference, double rate, double cost_floor = 0.0);
 
 }  // namespace trainer

@@ -228,7 +228,7 @@ class Trainer {
     have_eval_ = true;
     const Losses losses{critic_loss_count_ ? critic_loss_sum_ / critic_loss_count_ : 0.0, actor_loss_last_,
                         agent_.updates()};
-    log_.write(eval_record(step_, t.eval_episodes, e, pd_, losses));
+    log_.write(eval_record(step_, t.eval_episodes, e, pd_, losses, t.cost_floor));
     critic_loss_sum_ = 0.0;
     critic_loss_count_ = 0;
     timing_.write(ordered_json{{"step", step_}, {"wall_s", wall_s()}, {"peak_rss_mb", peak_rss_mb()}});
@@ -241,7 +241,7 @@ class Trainer {
       have_best_ = true;
       pendulum::save_mlp((dir_ / "actor_best.txt").string(), policy_);
     }
-    if (cfg_.output.progress && !tty) std::cerr << eval_line(step_, t.total_steps, e, pd_) << "\n";
+    if (cfg_.output.progress && !tty) std::cerr << eval_line(step_, t.total_steps, e, pd_, t.cost_floor) << "\n";
   }
 
   void progress(bool force) {
@@ -250,7 +250,8 @@ class Trainer {
     last_progress_ = now;
     const double elapsed = std::chrono::duration<double>(now - start_).count();
     const double rate = elapsed > 0 ? (step_ - start_step_) / elapsed : 0.0;
-    std::cerr << progress_line(step_, cfg_.train.total_steps, episode_, have_eval_ ? &last_eval_ : nullptr, pd_, rate)
+    std::cerr << progress_line(step_, cfg_.train.total_steps, episode_, have_eval_ ? &last_eval_ : nullptr, pd_, rate,
+                               cfg_.train.cost_floor)
               << std::flush;
   }
 

@@ -19,6 +19,28 @@ TEST_CASE("reward is computed on the pre-step state", "[model]") {
   CHECK(model.step(s2, 5.0, 0.0).reward == Approx(-0.5));
 }
 
+TEST_CASE("the rate term costs the clipped command's change over a step", "[model]") {
+  Params p;
+  p.w_tau = 0.5;
+  p.w_rate = 2.0;
+  const Model model(p);
+  State s;
+  s.theta = 0.03;
+  const double effort = 1.0 * 0.03 * 0.03 + 0.5 * 0.4 * 0.4;
+  // From a reset the previous command is 0.
+  CHECK(model.step(s, 0.4, 0.0).reward == Approx(-(effort + 2.0 * 0.4 * 0.4)).epsilon(1e-12));
+  const double th = s.theta, om = s.omega;
+  const double r = model.step(s, 5.0, 0.0).reward;  // clipped to 1: a change of 0.6
+  CHECK(r == Approx(-(th * th + 0.1 * om * om + 0.5 + 2.0 * 0.6 * 0.6)).epsilon(1e-12));
+  CHECK(s.action_prev == 1.0);
+  // Without the term the state still follows the command, and the reward is the thesis's.
+  Params q;
+  q.w_tau = 0.5;
+  State t;
+  t.theta = 0.03;
+  CHECK(Model(q).step(t, 0.4, 0.0).reward == Approx(-effort).epsilon(1e-15));
+}
+
 TEST_CASE("termination is |theta| > theta_max after the step", "[model]") {
   Params p;
   p.noise_amplitude = 0.0;

@@ -81,7 +81,8 @@ def rk4_rollout(p, theta0, omega0, actions=None, xi=None, *, policy=None, n=None
         out["tremor"][i] = tremor
         out["cop"][i] = -(tau - b * om - k * th) / (m * g)
         out["com"][i] = l * np.sin(th)
-        out["reward"][i] = -(p.w_theta * th**2 + p.w_omega * om**2 + p.w_tau * a**2)
+        out["reward"][i] = -(p.w_theta * th**2 + p.w_omega * om**2 + p.w_tau * a**2
+                             + p.w_rate * (a - (sent[-1] if sent else 0.0)) ** 2)
         sent.append(a)
         k1 = f(th, om, tau)
         k2 = f(th + dt / 2 * k1[0], om + dt / 2 * k1[1], tau)

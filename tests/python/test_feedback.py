@@ -41,6 +41,7 @@ TREMOR = {"tremor_amplitude": 1.5, "tremor_frequency": 5.3}
                                    TREMOR,
                                    {**TREMOR, "slow_disturbance": 0.0},
                                    {"muscle_order": 2, "muscle_time_constant": 0.04, "sensory_delay": 0.08},  # the twitch
+                                   {"w_rate": 50.0},  # the reward's cost on the command's change
                                    {**VISION, "visual_extra_delay": 0.05, "sensory_delay": 0.08},  # vision 5 steps later
                                    {**VISION, "visual_extra_delay": 0.07, "sensory_delay": 0.0,
                                     "muscle_order": 2, "muscle_time_constant": 0.05}])

@@ -1,6 +1,8 @@
 """The linearised model: it steps as the numpy reference model does at small angles (same draws,
 same policy), and its stationary cost of a linear policy equals long simulations' mean cost."""
 
+import pathlib
+
 import numpy as np
 import pytest
 
@@ -67,6 +69,7 @@ def test_the_linear_model_steps_as_the_reference_model_does(preset, changes):
     ("young_adult", {}),
     ("delayed", {}),
     ("young_adult", {"w_omega": 0.045, "w_tau": 0.123, "observe_efference": True}),  # the default's objective
+    ("young_adult", {"w_omega": 0.045, "w_tau": 0.123, "w_rate": 20.0}),  # a cost on the command's change
 ])
 def test_the_stationary_cost_is_the_mean_cost_of_long_simulations(preset, changes):
     """The fitted PD's analytic cost per step against the mean of -reward over 512 runs of 300 s
@@ -84,14 +87,75 @@ def test_the_stationary_cost_is_the_mean_cost_of_long_simulations(preset, change
     assert cost == pytest.approx(per_run.mean(), rel=0.03)
 
 
-def test_an_unstable_policy_costs_infinity_and_two_axes_are_refused():
+def test_an_unstable_policy_costs_infinity_and_the_thesis_has_no_floor():
     p = pc.make_params(preset="young_adult")
     model = linear.linearise(p)
     assert linear.stationary_cost(model, np.zeros(len(model.observation))) == float("inf")  # no control: it falls
-    with pytest.raises(ValueError, match="one-axis"):
-        linear.linearise(pc.make_params(preset="young_adult_2d"))
     with pytest.raises(ValueError, match="w_tau is 0"):  # the thesis's objective: no torque cost, no floor
         linear.best_static_policy(pc.make_params(preset="thesis"))
+
+
+def test_the_cost_of_runs_from_the_reset_equals_simulations():
+    """episode_cost: the mean cost of runs of T steps from the reset's law, the recovery from the
+    reset lean included, against 400 simulated runs of each length (standard error about 2-3%)."""
+    p = pc.make_params(preset="young_adult", w_omega=0.045, w_tau=0.123)
+    model = linear.linearise(p)
+    mgl = p.mass * p.gravity * p.length
+    K = linear.pd_policy(model, p, 1.5 * mgl, 0.5 * mgl)
+    for steps in (500, 3000):
+        analytic = linear.episode_cost(model, K, steps, linear.reset_covariance(p))
+        runs = np.array([np.mean(-pc.simulate(p, policy=linear.static_controller(K), n_steps=steps, seed=s).reward)
+                         for s in range(400)])
+        se = runs.std() / np.sqrt(runs.size)
+        assert abs(runs.mean() - analytic) < 3 * se, (steps, runs.mean() / analytic, se / analytic)
+    # Long runs tend to the stationary cost; the reset's lean costs more than quiet standing.
+    stationary = linear.stationary_cost(model, K)
+    assert linear.episode_cost(model, K, 10 ** 9, linear.reset_covariance(p)) == pytest.approx(stationary, rel=1e-4)
+    assert linear.episode_cost(model, K, 3000, linear.reset_covariance(p)) > stationary
+
+
+def test_a_static_linear_policy_runs_in_the_simulator_as_the_classical_pd():
+    p = pc.make_params(preset="young_adult", observe_efference=True)
+    model = linear.linearise(p)
+    mgl = p.mass * p.gravity * p.length
+    pd = pc.simulate(p, policy=pc.ClassicalController.relative(p, 1.2, 0.35), duration=20.0, seed=4)
+    static = pc.simulate(p, policy=linear.static_controller(linear.pd_policy(model, p, 1.2 * mgl, 0.35 * mgl)),
+                         duration=20.0, seed=4)
+    np.testing.assert_allclose(static.action, pd.action, rtol=1e-9, atol=1e-12)
+    with pytest.raises(ValueError, match="D must have shape"):
+        pc.simulate(p, policy=linear.static_controller(np.zeros(3)), duration=1.0)
+
+
+def test_two_axes_are_their_axes_side_by_side():
+    """A two-axis model's system is its AP and ML axes' (Params.ml_params) block by block; its floor
+    is the sum of theirs, with no gain across axes; and the floor and LQG, run in the simulator on
+    both axes from the reset, cost what the linear model says (40 runs of 300 s, after 10 s)."""
+    p = pc.make_params(preset="young_adult_2d", w_omega=0.045, w_tau=0.123)
+    model = linear.linearise(p)
+    ap, ml = (linear.linearise(q) for q in linear.axis_params(p))
+    n = ap.A.shape[0]
+    np.testing.assert_array_equal(model.A[:n, :n], ap.A)
+    np.testing.assert_array_equal(model.A[n:, n:], ml.A)
+    assert not model.A[:n, n:].any() and not model.A[n:, :n].any()
+    assert model.observation == ap.observation + tuple(f"{name}_ml" for name in ml.observation)
+    assert model.G.shape[1] == p.noise_dim and model.B.shape[1] == 2
+    best = linear.best_static_policy(p)
+    parts = [linear.best_static_policy(q) for q in linear.axis_params(p)]
+    assert best.cost == pytest.approx(sum(x.cost for x in parts), rel=1e-12)
+    assert best.K.shape == (2, len(model.observation)) and not best.K[0, len(ap.observation):].any()
+    J, grad = linear.cost_and_gradient(model, best.K)
+    assert J == pytest.approx(best.cost, rel=1e-12)
+    # A gain across axes is not wanted: the cost does not fall along one, to first order.
+    cross = np.concatenate([grad[0, len(ap.observation):], grad[1, :len(ap.observation)]])
+    assert np.abs(cross).max() * np.abs(best.K).max() / J < 1e-8
+    control = linear.lqg(model, initial=linear.reset_covariance(p))
+    assert control.lqr_cost < control.cost < best.cost
+    costs = []
+    for s in range(40):
+        run = pc.simulate(p, policy=control.controller, duration=300.0, seed=s)
+        assert not run.terminated  # the filter starts from the reset's law: the reset lean does not topple it
+        costs.append(np.mean(-run.reward[1000:]))
+    assert np.mean(costs) == pytest.approx(control.cost, rel=max(0.03, 3 * np.std(costs) / np.sqrt(40) / control.cost))
 
 
 def _fitted_pd(preset="young_adult", **changes):
@@ -102,8 +166,9 @@ def _fitted_pd(preset="young_adult", **changes):
     return p, model, linear.pd_policy(model, p, gains["kp"] * mgl, gains["kd"] * mgl)
 
 
-def test_the_cost_gradient_is_the_finite_difference_of_the_cost():
-    p, model, K = _fitted_pd(w_omega=0.045, w_tau=0.123, observe_efference=True)
+@pytest.mark.parametrize("w_rate", [0.0, 20.0])
+def test_the_cost_gradient_is_the_finite_difference_of_the_cost(w_rate):
+    p, model, K = _fitted_pd(w_omega=0.045, w_tau=0.123, w_rate=w_rate, observe_efference=True)
     K = K + np.r_[0.0, 0.0, np.linspace(-0.01, 0.01, K.size - 2)]
     J, g = linear.cost_and_gradient(model, K)
     assert J == pytest.approx(linear.stationary_cost(model, K), rel=1e-12)
@@ -132,14 +197,16 @@ def test_the_best_policies_are_ordered_and_the_best_static_one_is_a_local_optimu
         assert linear.stationary_cost(model, nudged) >= best.cost * (1 - 1e-9)
 
 
-def test_lqg_is_below_the_best_static_policy_and_above_full_knowledge():
-    """On the default's objective: LQR on the true state <= LQG <= the best static linear policy of
-    the observation; the filter's measurement floor moves LQG's cost by under 1%."""
-    p, model, fitted = _fitted_pd(w_omega=0.045, w_tau=0.123, observe_efference=True)
+@pytest.mark.parametrize("w_rate", [0.0, 20.0])
+def test_lqg_is_below_the_best_static_policy_and_above_full_knowledge(w_rate):
+    """On the default's objective (and with a cost on the command's change): LQR on the true state
+    <= LQG <= the best static linear policy of the observation; the filter's measurement floor
+    moves LQG's cost by under 2% (0.6% and 1.0% from 1e-9 to 1e-12)."""
+    p, model, fitted = _fitted_pd(w_omega=0.045, w_tau=0.123, w_rate=w_rate, observe_efference=True)
     best = linear.best_linear_policy(model, fitted)
     control = linear.lqg(model)
     assert control.lqr_cost < control.cost < best.cost
-    assert linear.lqg(model, measurement_floor=1e-12).cost == pytest.approx(control.cost, rel=0.01)
+    assert linear.lqg(model, measurement_floor=1e-12).cost == pytest.approx(control.cost, rel=0.02)
     # The LQG controller as the loop it is: the Kalman gain makes the estimate's error contract.
     n = model.A.shape[0]
     error = (np.eye(n) - control.M @ model.C) @ model.A
@@ -157,3 +224,35 @@ def test_with_the_whole_state_seen_without_delay_or_noise_lqg_is_lqr():
     best = linear.best_linear_policy(model, linear.pd_policy(model, p, 1.5 * mgl, 0.5 * mgl))
     assert best.cost == pytest.approx(control.lqr_cost, rel=1e-4)
     np.testing.assert_allclose(best.K, -control.L[0], rtol=1e-3)
+
+
+def test_the_floors_study_sets_each_controller_against_the_floor_of_its_runs(tmp_path):
+    """study floors on a short protocol: every row's simulated cost is the mean over the protocol's
+    runs of that controller (the classical reference re-simulated here), the ratios are over the
+    best static policy of those runs, and the ordering of the floors holds."""
+    from pendulum_core.experiments import protocol
+    from pendulum_core.studies import floors
+
+    config = {"env": pc.params_to_dict(pc.make_params(preset="young_adult", w_omega=0.045, w_tau=0.123)),
+              "train": {"reference_kp": 1.126, "reference_kd": 0.4467}}
+    spec = protocol.Protocol(runs=2, seconds=20.0)
+    result = floors.floors(config, spec, log=lambda _: None)
+    p = pc.params_from_dict(config["env"])
+    assert result["floor"] == pytest.approx(linear.best_static_policy(p, steps=2000).cost, rel=1e-9)
+    rows = result["rows"]
+    classical = pc.ClassicalController.relative(p, 1.126, 0.4467)
+    runs = [pc.simulate(p, policy=classical, duration=20.0, seed=s) for s in spec.seeds]
+    assert rows["classical reference"]["cost"] == pytest.approx(np.mean(np.concatenate([-t.reward for t in runs])),
+                                                                rel=1e-12)
+    for row in rows.values():
+        if "cost" in row:
+            assert row["cost_vs_best_static"] == pytest.approx(row["cost"] / result["floor"], rel=1e-12)
+    stationary = [rows[k]["stationary"] for k in ("LQR on the true state (not realisable)", "LQG",
+                                                  "best static linear policy", "best PD", "classical reference")]
+    assert stationary[:2] == sorted(stationary[:2]) and stationary[1] < result["stationary_floor"] <= stationary[2]
+    assert rows["best PD"]["analytic"] >= result["floor"] and rows["classical reference"]["analytic"] >= result["floor"]
+    with pytest.raises(ValueError, match="no torque cost"):
+        floors.floors({"env": {}}, spec)
+    assert floors.main(["--config", str(pathlib.Path(__file__).parents[2] / "configs" / "default.json"),
+                        "--seeds", "1", "--seconds", "10", "--out", str(tmp_path)]) == 0
+    assert "| LQG |" in (tmp_path / "report.md").read_text() and (tmp_path / "floors.json").exists()

@@ -105,16 +105,26 @@ class Page(HTMLParser):
 
 
 def test_report_gives_the_cost_over_the_best_static_linear_policy(tmp_path):
+    from pendulum_core.model import linear
     from pendulum_core.model.linear import best_static_policy
 
     run = make_run(tmp_path, w_tau=0.1, sensory_delay=0.1, muscle_time_constant=0.05)
     out = tmp_path / "out"
     assert report.main([str(run), "--out", str(out), "--seeds", "2", "--seconds", "20"]) == 0
     md = (out / "report.md").read_text()
-    floor = best_static_policy(load_run(run).params).cost
-    ev = protocol.evaluate(load_run(run).params, load_run(run).actor, protocol.Protocol(runs=2, seconds=20.0))
+    p = load_run(run).params
+    floor = best_static_policy(p, steps=2000).cost  # over runs of 20 s, as the report's
+    ev = protocol.evaluate(p, load_run(run).actor, protocol.Protocol(runs=2, seconds=20.0))
     assert f"{ev.mean_cost / floor:.2f}x the best static linear policy" in md
-    assert f"{floor:.3g} on the linearised model" in md and ev.mean_cost > floor
+    assert f"{floor:.3g} on the linearised model over these runs" in md and ev.mean_cost > floor
+    # The four controllers side by side: the floors' own runs are simulated and measured too.
+    assert ("| measure | unit | learned controller | classical controller | best static linear policy | LQG | p5 |"
+            in md)
+    runs = [pc.simulate(p, policy=pc.LinearController(**vars(linear.lqg(linear.linearise(p),
+                        initial=linear.reset_covariance(p)).controller)), duration=20.0, seed=s)
+            for s in protocol.Protocol(runs=2, seconds=20.0).seeds]
+    lqg_cost = np.mean(np.concatenate([-t.reward for t in runs]))
+    assert f"The LQG of the linearised model, simulated on the model: {lqg_cost:.3g}" in md
 
 
 def test_report_describes_the_runs_own_model(tmp_path):

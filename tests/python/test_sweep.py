@@ -272,11 +272,12 @@ def test_evaluate_run_measures_a_known_policy_as_an_independent_computation(tmp_
     # The floor on the same objective: the linearised model's best static linear policy; this PD
     # is a static linear policy of the same observation, so its analytic cost is not below it.
     from pendulum_core.model import linear
-    floor = linear.best_static_policy(p).cost
+    floor = linear.best_static_policy(p, steps=4000).cost  # over the evaluation's runs of 40 s
     model = linear.linearise(p)
     assert got["best_linear_cost"] == pytest.approx(floor, rel=1e-9)
     assert got["cost_vs_best_linear"] == pytest.approx(cost / floor, rel=1e-9)
-    assert linear.stationary_cost(model, linear.pd_policy(model, p, 1.3 * mgl, 0.3 * mgl)) >= floor
+    pd = linear.pd_policy(model, p, 1.3 * mgl, 0.3 * mgl)
+    assert linear.episode_cost(model, pd, 4000, linear.reset_covariance(p)) >= floor
     per_run = [_independent_measures(t.cop * 1e3, t.fs) for t in policy]
     for name in per_run[0]:
         assert got[name] == pytest.approx(np.mean([m[name] for m in per_run]), rel=1e-9), name

@@ -222,6 +222,8 @@ class Model {
     AxisOutcome& ax = out.axis[0];
     out.reward = -(params_.w_theta * s.theta * s.theta + params_.w_omega * s.omega * s.omega +
                    params_.w_tau * a * a);
+    if (params_.w_rate > 0.0) out.reward -= params_.w_rate * (a - s.action_prev) * (a - s.action_prev);
+    s.action_prev = a;
     ax.tau_nc = torque_.controller_torque(a);
     int k = 1;
     if (slow_.on()) s.disturbance = ax.disturbance = slow_.next(s.disturbance, noise[k++]);

@@ -69,6 +69,7 @@ struct Params : AxisParams {
   double w_theta = 1.0;             // reward weight on theta^2, 1/rad^2
   double w_omega = 0.1;             // reward weight on omega^2, s^2/rad^2
   double w_tau = 0.0;               // reward weight on (tau_nc/tau_max)^2, dimensionless
+  double w_rate = 0.0;              // reward weight on (a(t) - a(t-1))^2, the command's change per step, dimensionless
   bool observe_torque = false;      // append the previous applied torque tau(t-1), N m (not delayed), to the observation
   bool observe_efference = false;   // append the last d actions a(t-d) .. a(t-1) (efference copy)
   // Medio-lateral axis: a second inverted pendulum of the same body in the frontal
@@ -323,6 +324,9 @@ void for_each_field(F&& f) {
   f("w_theta", &Params::w_theta, "reward weight on theta^2, 1/rad^2", Range{0.0, 1e4});
   f("w_omega", &Params::w_omega, "reward weight on omega^2, s^2/rad^2", Range{0.0, 1e4});
   f("w_tau", &Params::w_tau, "reward weight on (tau_nc/tau_max)^2, dimensionless", Range{0.0, 1e4});
+  f("w_rate", &Params::w_rate,
+    "reward weight on (a(t) - a(t-1))^2, the change of the clipped command over a step (a(-1) = 0), dimensionless",
+    Range{0.0, 1e6});
   ap(&AxisParams::theta0_max);
   ap(&AxisParams::omega0_max);
   f("observe_torque", &Params::observe_torque,

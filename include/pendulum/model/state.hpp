@@ -15,6 +15,7 @@ struct State {
   double eta_theta = 0.0;    // sensory noise draw on the present observation's lean, standard units
   double eta_omega = 0.0;    // sensory noise draw on the present observation's velocity, standard units
   double tremor_phase = 0.0; // phase phi(t) of the rest tremor at the present step, rad in [0, 2 pi)
+  double action_prev = 0.0;  // the previous step's clipped action a(t-1), 0 at a reset (the reward's rate term)
   int step = 0;              // steps since reset
   int head = 0;              // delay-line slot of the oldest entry, theta(t-d), [0, d)
   std::vector<double> seen;     // delay line [d * 2]: (theta, omega) of steps t-d .. t-1, ring from head
@@ -35,6 +36,7 @@ void for_each_state(F&& f) {
   f("eta_theta", &State::eta_theta, "1");
   f("eta_omega", &State::eta_omega, "1");
   f("tremor_phase", &State::tremor_phase, "rad");
+  f("action_prev", &State::action_prev, "1");
   f("step", &State::step, "steps");
   f("head", &State::head, "slot");
   f("seen", &State::seen, "rad, rad/s");

@@ -168,12 +168,22 @@ def main(argv: list[str] | None = None) -> int:
     ev = protocol.evaluate(p, run.actor, spec, reference=classical)
     model_runs, pd_runs, standing = ev.trajectories, ev.reference_trajectories, ev.standing
     cost, pd_cost = ev.mean_cost, ev.reference_cost
-    floor = None
-    if p.axes == 1 and p.w_tau > 0:  # the floor of a memoryless linear controller (model.linear); without a
-        # torque cost it has none: the linear model's gains grow without the saturation it leaves out
-        from ..model.linear import best_static_policy
+    floor, optimal = None, {}
+    if p.w_tau > 0:  # the optimal-control floors of the linearised model (model.linear); without a torque
+        # cost there are none: the linear model's gains grow without the saturation it leaves out
+        from ..model import linear
 
-        floor = best_static_policy(p)
+        log("the linearised model's best static linear policy and LQG controller")
+        floor = linear.best_static_policy(p, steps=int(round(args.seconds / p.dt)))
+        control = linear.lqg(linear.linearise(p), initial=linear.reset_covariance(p))
+        optimal = {"best static linear policy": linear.static_controller(floor.K), "LQG": control.controller}
+    optimal_runs = {name: protocol.simulate_runs(p, policy, spec) for name, policy in optimal.items()}
+    optimal_cost = {name: float(np.mean(np.concatenate([-t.reward for t in runs])))
+                    for name, runs in optimal_runs.items()}
+    optimal_sway = {}
+    for name, runs in optimal_runs.items():
+        up = [t for t in runs if not t.terminated]
+        optimal_sway[name] = protocol.model_sway(up, t_skip_s=spec.t_skip_s, lowpass_hz=spec.lowpass_hz) if up else None
 
     figures: dict[str, pathlib.Path] = {}
     from ..analysis import plots
@@ -223,19 +233,25 @@ def main(argv: list[str] | None = None) -> int:
              f"- Survival: {len(standing)}/{len(model_runs)} runs stood for the whole {args.seconds:g} s.",
              f"- Mean cost per step: {cost:.3g} ({cost / pd_cost:.2f}x the {classical_name} under the same model and noise"
              + (f"; {cost / floor.cost:.2f}x the best static linear policy of the same observation and objective, "
-                f"{floor.cost:.3g} on the linearised model" if floor else "") + ").",
+                f"{floor.cost:.3g} on the linearised model over these runs" if floor else "") + ")."
+             + "".join(f" The {name} of the linearised model, simulated on the model: {c:.3g} (the learned "
+                       f"controller's is {cost / c:.2f}x), {sum(not t.terminated for t in optimal_runs[name])}/"
+                       f"{len(optimal_runs[name])} runs stood." for name, c in optimal_cost.items()),
              f"- Reference group: {md_text(ref_note)}", ""]
     if rows:
         lines += ["## Measures against healthy people", "",
                   f"Reference group: {reference.group}.", "",
-                  "| measure | unit | learned controller | classical controller | p5 | p50 | p95 | within 5-95%? |",
-                  "|---|---|---|---|---|---|---|---|"]
+                  "| measure | unit | learned controller | classical controller | "
+                  + "".join(f"{name} | " for name in optimal) + "p5 | p50 | p95 | within 5-95%? |",
+                  "|---|---|---|---|" + "---|" * len(optimal) + "---|---|---|---|"]
         for c in rows:
             r = c.reference
             verdict = {True: "yes", False: "**no**", None: "n/a"}[c.within]
             note = f" ({c.note})" if c.note else ""
             pd_value = pdsway.values.get(c.name, float("nan")) if pdsway else float("nan")
-            lines.append(f"| {md_text(c.label + note)} | {md_text(c.unit)} | {fmt(c.model)} | {fmt(pd_value)} | "
+            others = "".join(f"{fmt(x.values.get(c.name, float('nan')) if x else float('nan'))} | "
+                             for x in optimal_sway.values())
+            lines.append(f"| {md_text(c.label + note)} | {md_text(c.unit)} | {fmt(c.model)} | {fmt(pd_value)} | {others}"
                          f"{fmt(r.p5) if r else 'n/a'} | {fmt(r.p50) if r else 'n/a'} | {fmt(r.p95) if r else 'n/a'} | "
                          f"{verdict} |")
         n_raw = reference.ranges.get("ap_rms_mm")

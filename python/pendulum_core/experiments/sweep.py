@@ -147,11 +147,11 @@ def evaluate_run(run_dir, *, actor: str = "last", **evaluation) -> dict[str, flo
     out = {"survival": float(np.mean(ev.survived)), "mean_cost": ev.mean_cost,
            "classical_cost": ev.reference_cost, "cost_vs_classical": ev.cost_vs_reference,
            "cop_f50_full_band_hz": ev.cop_f50_full_band_hz}
-    if run.params.axes == 1 and run.params.w_tau > 0:  # the floor of a memoryless linear controller on the
-        # same objective (none without a torque cost: linear gains grow without saturation)
-        from ..model.linear import best_static_policy
+    if run.params.w_tau > 0:  # the floor of a memoryless linear controller on the same objective and
+        # runs (none without a torque cost: linear gains grow without saturation)
+        from ..model.linear import runs_floor
 
-        out["best_linear_cost"] = best_static_policy(run.params).cost
+        out["best_linear_cost"] = runs_floor(run.params, spec.seconds)
         out["cost_vs_best_linear"] = ev.mean_cost / out["best_linear_cost"]
     table = spec.reference()
     values = ev.sway.values if ev.sway else {}
@@ -173,7 +173,7 @@ def measure_labels(evaluation: dict | None = None) -> tuple[dict, dict]:
 
     labels = {"survival": "survival (fraction of runs)", "mean_cost": "mean cost per step",
               "classical_cost": "classical reference's cost", "cost_vs_classical": "cost / classical reference",
-              "best_linear_cost": "best static linear policy's cost (linearised)",
+              "best_linear_cost": "best static linear policy's cost over the runs (linearised)",
               "cost_vs_best_linear": "cost / best static linear policy",
               "cop_f50_full_band_hz": "raw COP F50, 0-50 Hz (Hz)", "com_rms_mm": "COM RMS (mm)",
               "n_within": "measures within people's range"}

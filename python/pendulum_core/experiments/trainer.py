@@ -77,15 +77,38 @@ def write_config(config: dict, path: pathlib.Path) -> pathlib.Path:
     return path
 
 
+def cost_floor(resolved: dict) -> float | None:
+    """The cost per step an evaluation of a resolved config is measured against: the linearised
+    model's best static linear policy over runs of train.eval_seconds from the reset
+    (model.linear.best_static_policy). None when the config gives its own train.cost_floor, or has
+    no torque cost (w_tau 0: without saturation the linear floor is unbounded)."""
+    env, t = resolved.get("env", {}), resolved.get("train", {})
+    if t.get("cost_floor", 0) > 0 or not env.get("w_tau", 0) > 0:
+        return None
+    from ..model.linear import runs_floor
+    from ..model.params import params_from_dict
+
+    return runs_floor(params_from_dict(env), t.get("eval_seconds", 60.0))
+
+
 def train(config, run_dir, *, overrides: dict | None = None, train=None, overwrite: bool = False,
-          progress: bool = False, pass_fds: tuple[int, ...] = (), extra_args: tuple[str, ...] = ()) -> TrainResult:
-    """Train CONFIG (a file, or a dict written beside RUN_DIR as RUN_DIR.json) into RUN_DIR.
+          progress: bool = False, pass_fds: tuple[int, ...] = (), extra_args: tuple[str, ...] = (),
+          floor: bool = True) -> TrainResult:
+    """Train CONFIG (a file, or a dict written beside RUN_DIR as RUN_DIR.json) into RUN_DIR. With
+    `floor`, the evaluations are also given against cost_floor (train.cost_floor), computed here.
     Raises TrainerKilled when the trainer dies of a signal, TrainerError when it refuses the
     config, TrainerFailed on any other error; a run that diverged (exit 3) is a result."""
     exe = find_train(train)
     run_path = pathlib.Path(run_dir)
     if isinstance(config, dict):
         config = write_config(config, run_path.with_name(run_path.name + ".json"))
+    if floor:
+        try:
+            value = cost_floor(resolve(config, overrides, train=train))
+        except (TrainerError, TrainerFailed, ValueError):
+            value = None  # the launch itself says what is wrong
+        if value is not None:
+            overrides = {**(overrides or {}), "train.cost_floor": value}
     cmd = [str(exe), *config_args(config, overrides), "--run-dir", str(run_path), *extra_args]
     if not progress:
         cmd += ["--set", "output.progress=false"]
@@ -114,6 +137,16 @@ def main(argv: list[str]) -> int:
     except TrainerError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
+    argv = list(argv)
+    if not any(a in argv for a in ("--dump-config", "--help", "-h")):
+        r = subprocess.run([str(exe), *argv, "--dump-config"], capture_output=True, text=True)
+        if r.returncode == 0:  # otherwise the run itself says what is wrong
+            t0 = time.perf_counter()
+            value = cost_floor(json.loads(r.stdout))
+            if value is not None:
+                print(f"cost floor: {value:.4g} per step, the linearised model's best static linear policy "
+                      f"(computed in {time.perf_counter() - t0:.0f} s)", file=sys.stderr)
+                argv += ["--set", f"train.cost_floor={value!r}"]
     try:
         return subprocess.run([str(exe), *argv]).returncode
     except KeyboardInterrupt:  # the trainer has the same SIGINT, checkpoints and exits 130

@@ -1,15 +1,19 @@
-"""The one-axis model linearised about upright, as a discrete-time linear system, and the exact
+"""The model linearised about upright, as a discrete-time linear system, and the exact
 stationary cost of any linear policy of its observation (../shared/spec/model.md).
 
     X[k+1] = A X[k] + B a[k] + G w[k],   y[k] = C X[k],   a[k] = K y[k]
-    cost per step  J = E[w_theta theta^2 + w_omega omega^2 + w_tau a^2]  =  trace(Q(K) S)
+    cost per step  J = E[sum over axes of w_theta theta^2 + w_omega omega^2 + w_tau a^2
+                         + w_rate (a - a_prev)^2]
+                     = E[X'Q X + 2 X'N a + a'R a]  =  trace(Q(K) S)
 
 where S solves the discrete Lyapunov equation S = A_K S A_K' + G G' of the closed loop
 A_K = A + B K C, and w are the step's standard-normal draws. The state X holds everything the
 step needs: theta, omega (rad, rad/s); the torque and the twitch's first stage of the previous
 step (N m); the slow disturbance of the previous step (N m); the sensory noises of this step
 (standard units, scaled by their SDs in C); the d (and d + e) previous (theta, omega) of the
-delay line; the d previous actions of the efference copy.
+delay line; the d previous actions of the efference copy. A two-axis model's axes do not
+interact (spec model.md, "The second axis"): its system is the two axes' side by side, AP's
+states, draws and observations first.
 
 The body's sin(theta) is linearised (theta); saturation (|a| <= 1), falls and the tremor are left
 out. The pendulum's RK4 step with the torque held over the step is, for this linear body, exactly
@@ -18,6 +22,9 @@ dt M (fourth order), so nothing else is approximated."""
 
 from __future__ import annotations
 
+import copy
+import functools
+import json
 import math
 import warnings
 from dataclasses import dataclass
@@ -26,18 +33,21 @@ import numpy as np
 from scipy import linalg
 
 from .. import _core
+from .params import params_from_dict, params_to_dict
+from .simulation import LinearController
 
 
 @dataclass(frozen=True)
 class LinearModel:
-    """Shapes: n states, m = 1 action, p observations, q draws per step."""
+    """Shapes: n states, m actions (one per axis), p observations, q draws per step."""
 
     A: np.ndarray  # (n, n)
-    B: np.ndarray  # (n, 1) the action's effect (action in units of tau_max)
+    B: np.ndarray  # (n, m) the actions' effect (each action in units of its axis's tau_max)
     G: np.ndarray  # (n, q) the draws' effect
     C: np.ndarray  # (p, n) the observation the policy sees (the trainer's y, before any scaling)
     Q: np.ndarray  # (n, n) the state's part of the cost per step
-    w_tau: float  # the action's weight: cost w_tau a^2
+    R: np.ndarray  # (m, m) the actions' part of the cost per step, a'R a: (w_tau + w_rate) I
+    N: np.ndarray  # (n, m) the cross part, 2 X'N a: -w_rate at each axis's previous action
     names: tuple[str, ...]  # (n,) what each state is
     observation: tuple[str, ...]  # (p,)
 
@@ -56,11 +66,29 @@ def _rk4(M: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
     return phi, dt * psi
 
 
+def axis_params(p: _core.Params) -> list[_core.Params]:
+    """Each axis of p as a one-axis model of its own, AP first."""
+    if p.axes == 1:
+        return [p]
+    ap = copy.copy(p)
+    ap.ml_axis = False
+    return [ap, p.ml_params()]
+
+
 def linearise(p: _core.Params) -> LinearModel:
-    """The model's linear system about upright (one axis; the AP axis of a two-axis model is not
-    separated here: a model with ml_axis on is refused)."""
-    if p.axes != 1:
-        raise ValueError("linearise: a one-axis model only (ml_axis off)")
+    """The model's linear system about upright: its axes' side by side."""
+    parts = [_axis_model(q) for q in axis_params(p)]
+    if len(parts) == 1:
+        return parts[0]
+    spelt = [lambda name: name, lambda name: _core.axis_name(name, 1)]
+    return LinearModel(*(linalg.block_diag(*(getattr(x, f) for x in parts)) for f in ("A", "B", "G", "C", "Q",
+                                                                                     "R", "N")),
+                       names=tuple(spell(name) for spell, x in zip(spelt, parts) for name in x.names),
+                       observation=tuple(spell(name) for spell, x in zip(spelt, parts) for name in x.observation))
+
+
+def _axis_model(p: _core.Params) -> LinearModel:
+    """One axis's linear system (p has one axis)."""
     m, l, g = p.mass, p.length, p.gravity
     inertia = p.effective_inertia
     dt = p.dt
@@ -80,6 +108,10 @@ def linearise(p: _core.Params) -> LinearModel:
     names += [f"{x}[-{j}]" for j in range(1, lag + 1) for x in ("theta", "omega")]
     efference = p.observe_efference and d > 0
     names += [f"a[-{j}]" for j in range(1, d + 1)] if efference else []
+    # The rate term's previous action: the efference copy's newest entry where there is one.
+    rate = p.w_rate > 0
+    previous = "a[-1]" if efference else "a_prev"
+    names += ["a_prev"] if rate and not efference else []
     ix = {name: i for i, name in enumerate(names)}
     n = len(names)
     draws = ["xi"] + (["zeta"] if slow else []) + [f"eta_{x}" for x, s in zip(("theta", "omega"), s_seen) if s > 0]
@@ -132,6 +164,8 @@ def linearise(p: _core.Params) -> LinearModel:
         B[ix["a[-1]"], 0] = 1.0
         for j in range(2, d + 1):
             A[ix[f"a[-{j}]"], ix[f"a[-{j - 1}]"]] = 1.0
+    elif rate:
+        B[ix["a_prev"], 0] = 1.0
 
     # The observation: (1 - w) x[-d] + w x[-d-e] + s eta, times the eyes-closed weight.
     rows, observation = [], []
@@ -156,9 +190,14 @@ def linearise(p: _core.Params) -> LinearModel:
             c[ix[f"a[-{j}]"]] = 1.0
             rows.append(c)
             observation.append(f"a[-{j}]")
-    Q = np.zeros((n, n))
+    # The cost: w_theta theta^2 + w_omega omega^2 + w_tau a^2 + w_rate (a - a_prev)^2.
+    Q, N = np.zeros((n, n)), np.zeros((n, 1))
     Q[ix["theta"], ix["theta"]], Q[ix["omega"], ix["omega"]] = p.w_theta, p.w_omega
-    return LinearModel(A, B, G, np.array(rows), Q, p.w_tau, tuple(names), tuple(observation))
+    if rate:
+        Q[ix[previous], ix[previous]] = p.w_rate
+        N[ix[previous], 0] = -p.w_rate
+    R = np.array([[p.w_tau + p.w_rate]])
+    return LinearModel(A, B, G, np.array(rows), Q, R, N, tuple(names), tuple(observation))
 
 
 def _lyapunov(A: np.ndarray, W: np.ndarray) -> np.ndarray:
@@ -182,9 +221,24 @@ def _stable(A: np.ndarray) -> bool:
     return bool(np.max(np.abs(np.linalg.eigvals(A))) < 1.0 - STABILITY_MARGIN)
 
 
+def _policy_cost(model: LinearModel, KC: np.ndarray) -> np.ndarray:
+    """Q_K, the state's cost per step X'Q_K X under a = KC X: Q + (KC)'R KC + N KC + (N KC)'."""
+    NKC = model.N @ KC
+    return model.Q + KC.T @ model.R @ KC + NKC + NKC.T
+
+
+def _gain(model: LinearModel, K) -> np.ndarray:
+    """K as (m, p); a one-action model also takes (p,)."""
+    K = np.asarray(K, dtype=float)
+    K = K.reshape(1, -1) if K.ndim == 1 else K
+    if K.shape != (model.B.shape[1], model.C.shape[0]):
+        raise ValueError(f"a policy of this model has shape ({model.B.shape[1]}, {model.C.shape[0]}), got {K.shape}")
+    return K
+
+
 def closed_loop(model: LinearModel, K) -> np.ndarray:
-    """A + B K C for a policy a = K y, K shape (p,)."""
-    return model.A + model.B @ np.atleast_2d(np.asarray(K, dtype=float)) @ model.C
+    """A + B K C for a policy a = K y, K (m, p)."""
+    return model.A + model.B @ _gain(model, K) @ model.C
 
 
 def stationary_cost(model: LinearModel, K) -> float:
@@ -193,68 +247,148 @@ def stationary_cost(model: LinearModel, K) -> float:
     if not _stable(A_K):
         return math.inf
     S = _lyapunov(A_K, model.G @ model.G.T)
-    KC = np.atleast_2d(np.asarray(K, dtype=float)) @ model.C
-    return float(np.trace((model.Q + model.w_tau * KC.T @ KC) @ S))
+    KC = _gain(model, K) @ model.C
+    return float(np.trace(_policy_cost(model, KC) @ S))
 
 
-def pd_policy(model: LinearModel, p: _core.Params, kp: float, kd: float) -> np.ndarray:
-    """The classical PD (gains in N m/rad, N m s/rad) as a linear policy of the observation:
-    a = (-kp y_theta - kd y_omega) / tau_max, zeros for the rest of y."""
-    K = np.zeros(len(model.observation))
-    K[model.observation.index("y_theta")] = -kp / p.tau_max
-    K[model.observation.index("y_omega")] = -kd / p.tau_max
-    return K
+def reset_covariance(p: _core.Params) -> np.ndarray:
+    """The covariance of the state X at a reset (Model::initial_state): theta and omega uniform in
+    +-theta0_max and +-omega0_max, the delay line holding them, the slow disturbance and the sensory
+    noises drawn from their stationary laws; the torque, twitch and efference copy at 0."""
+    parts = []
+    for q in axis_params(p):
+        names = _axis_model(q).names
+        var = {"theta": q.theta0_max ** 2 / 3, "omega": q.omega0_max ** 2 / 3}
+        S0 = np.zeros((len(names), len(names)))
+        for x, v in var.items():
+            same = [i for i, name in enumerate(names) if name == x or name.startswith(x + "[")]
+            S0[np.ix_(same, same)] = v
+        for i, name in enumerate(names):
+            if name == "z_prev":
+                S0[i, i] = q.slow_disturbance ** 2
+            elif name.startswith("eta_"):
+                S0[i, i] = 1.0
+        parts.append(S0)
+    return linalg.block_diag(*parts)
+
+
+def episode_cost(model: LinearModel, K, steps: int, initial: np.ndarray) -> float:
+    """The expected mean cost over the first `steps` steps of a run from a reset with covariance
+    `initial` (reset_covariance): what an evaluation's mean cost per step measures, the recovery
+    from the reset included. With S_k = S + A^k (S_0 - S) A'^k and X = A X A' + (S_0 - S),
+    sum_{k<T} S_k = T S + X - A^T X A'^T. inf if the closed loop is unstable."""
+    K = _gain(model, K)
+    A_K = closed_loop(model, K)
+    if not _stable(A_K):
+        return math.inf
+    S = _lyapunov(A_K, model.G @ model.G.T)
+    X = _lyapunov(A_K, initial - S)
+    A_T = np.linalg.matrix_power(A_K, steps)
+    KC = K @ model.C
+    Q_K = _policy_cost(model, KC)
+    return float(np.trace(Q_K @ S) + np.trace(Q_K @ (X - A_T @ X @ A_T.T)) / steps)
+
+
+def pd_policy(model: LinearModel, p: _core.Params, kp, kd) -> np.ndarray:
+    """The classical PD as a linear policy of the observation, a = (-kp y_theta - kd y_omega) / tau_max
+    on each axis and zeros for the rest of y: gains in N m/rad and N m s/rad, one per axis (a
+    number for every axis alike). Shape (p,) for one axis, (m, p) for two."""
+    axes = axis_params(p)
+    kp, kd = np.broadcast_to(kp, len(axes)), np.broadcast_to(kd, len(axes))
+    K = np.zeros((len(axes), len(model.observation)))
+    for a, q in enumerate(axes):
+        K[a, model.observation.index(_core.axis_name("y_theta", a))] = -kp[a] / q.tau_max
+        K[a, model.observation.index(_core.axis_name("y_omega", a))] = -kd[a] / q.tau_max
+    return K[0] if len(axes) == 1 else K
 
 
 def cost_and_gradient(model: LinearModel, K) -> tuple[float, np.ndarray]:
-    """stationary_cost and its gradient in K, (p,): with P from the dual Lyapunov equation
-    P = A_K' P A_K + Q_K, dJ/dK = 2 (w_tau K C S C' + B' P A_K S C') (static output feedback)."""
-    K = np.atleast_2d(np.asarray(K, dtype=float))
-    A_K = closed_loop(model, K[0])
+    """stationary_cost and its gradient in K, shaped as K: with P from the dual Lyapunov equation
+    P = A_K' P A_K + Q_K, dJ/dK = 2 (R K C S C' + N' S C' + B' P A_K S C') (static output feedback)."""
+    shape = np.shape(K)
+    K = _gain(model, K)
+    A_K = closed_loop(model, K)
     if not _stable(A_K):
-        return math.inf, np.zeros(K.shape[1])
+        return math.inf, np.zeros(shape)
     KC = K @ model.C
-    Q_K = model.Q + model.w_tau * KC.T @ KC
+    Q_K = _policy_cost(model, KC)
     S = _lyapunov(A_K, model.G @ model.G.T)
     P = _lyapunov(A_K.T, Q_K)
-    grad = 2.0 * (model.w_tau * KC @ S @ model.C.T + model.B.T @ P @ A_K @ S @ model.C.T)
-    return float(np.trace(Q_K @ S)), grad[0]
+    grad = 2.0 * (model.R @ K @ model.C @ S @ model.C.T + model.N.T @ S @ model.C.T
+                  + model.B.T @ P @ A_K @ S @ model.C.T)
+    return float(np.trace(Q_K @ S)), grad.reshape(shape)
+
+
+def static_controller(K) -> LinearController:
+    """The policy a = K y as a controller that simulate runs (no state of its own)."""
+    K = np.atleast_2d(np.asarray(K, dtype=float))
+    m, p = K.shape
+    return LinearController(F=np.zeros((0, 0)), E=np.zeros((0, p)), H=np.zeros((m, 0)), D=K)
 
 
 @dataclass(frozen=True)
 class Optimum:
-    K: np.ndarray  # (p,) the policy a = K y
+    K: np.ndarray  # (p,), or (m, p) with two axes: the policy a = K y
     cost: float  # its stationary cost per step
     gradient_norm: float  # |dJ/dK| over the free entries at the optimum, relative to |K| J
 
 
-def best_linear_policy(model: LinearModel, K0, free=None) -> Optimum:
-    """The least stationary cost over the linear policies a = K y whose entries outside `free`
-    (a boolean mask, (p,); default all) stay at K0's, from a stabilising K0 (BFGS with the exact
-    gradient). free = the PD's two entries gives the best PD on the delayed observation; all of
-    them, the best memoryless linear policy of the observation."""
+def _episode_cost_and_gradient(model: LinearModel, K, steps: int, initial: np.ndarray, scale: np.ndarray,
+                               free: np.ndarray) -> tuple[float, np.ndarray]:
+    """episode_cost and its gradient over the free entries (central differences of 1e-6 of each
+    entry's scale: the cost is smooth in K inside the stable set)."""
+    J = episode_cost(model, K, steps, initial)
+    if not math.isfinite(J):
+        return J, np.zeros(int(free.sum()))
+    grad = []
+    for i, h in zip(np.flatnonzero(free), 1e-6 * scale):
+        up, down = K.copy(), K.copy()
+        up.flat[i] += h
+        down.flat[i] -= h
+        grad.append((episode_cost(model, up, steps, initial) - episode_cost(model, down, steps, initial)) / (2 * h))
+    return J, np.array(grad)
+
+
+def best_linear_policy(model: LinearModel, K0, free=None, *, steps: int | None = None,
+                       initial: np.ndarray | None = None) -> Optimum:
+    """The least cost over the linear policies a = K y whose entries outside `free` (a boolean mask
+    shaped as K0; default all) stay at K0's, from a stabilising K0 (BFGS). The cost is the
+    stationary one (exact gradient), or with `steps` the mean over runs of that many steps from a
+    reset of covariance `initial` (episode_cost; default reset_covariance's). free = the PD's two
+    entries gives the best PD on the delayed observation; all of them, the best memoryless linear
+    policy of the observation."""
     K0 = np.asarray(K0, dtype=float)
-    free = np.ones(K0.size, dtype=bool) if free is None else np.asarray(free, dtype=bool)
-    J0 = stationary_cost(model, K0)
+    free = np.ones(K0.shape, dtype=bool) if free is None else np.asarray(free, dtype=bool).reshape(K0.shape)
+    scale = np.where(np.abs(K0[free]) > 0, np.abs(K0[free]), 1.0)  # each entry in units of its start
+    if steps is None:
+        def cost(K):
+            J, g = cost_and_gradient(model, K)
+            return J, g[free]
+    else:
+        if initial is None:
+            raise ValueError("best_linear_policy: an episode cost needs the reset's covariance (reset_covariance)")
+
+        def cost(K):
+            return _episode_cost_and_gradient(model, K, steps, initial, scale, free)
+    J0, _ = cost(K0)
     if not math.isfinite(J0):
         raise ValueError("best_linear_policy: the starting policy does not stabilise the model")
-    scale = np.where(np.abs(K0[free]) > 0, np.abs(K0[free]), 1.0)  # each entry in units of its start
 
     def f(u):
         K = K0.copy()
         K[free] = u * scale
-        J, g = cost_and_gradient(model, K)
+        J, g = cost(K)
         if not math.isfinite(J):
             return 1e6, np.zeros(u.size)  # outside the stable set: far above every stable cost (J/J0 < 1e6)
-        return J / J0, g[free] * scale / J0
+        return J / J0, g * scale / J0
 
     from scipy import optimize
 
     res = optimize.minimize(f, K0[free] / scale, jac=True, method="BFGS", options={"gtol": 1e-9, "maxiter": 5000})
     K = K0.copy()
     K[free] = res.x * scale
-    J, g = cost_and_gradient(model, K)
-    return Optimum(K, J, float(np.linalg.norm(g[free] * np.abs(K[free]).clip(1e-12)) / J))
+    J, g = cost(K)
+    return Optimum(K, J, float(np.linalg.norm(g * np.abs(K[free]).clip(1e-12)) / J))
 
 
 @dataclass(frozen=True)
@@ -262,25 +396,36 @@ class Lqg:
     """The LQG controller of the linear model: a Kalman filter over the whole state X (delay
     line, muscle, slow disturbance, sensory noise), and the LQR gain on its filtered estimate."""
 
-    L: np.ndarray  # (1, n) LQR: a = -L X_hat[k|k]
+    L: np.ndarray  # (m, n) LQR: a = -L X_hat[k|k]
     M: np.ndarray  # (n, p) Kalman gain: X_hat[k|k] = X_hat[k|k-1] + M (y - C X_hat[k|k-1])
     cost: float  # its stationary cost per step (exact, from the closed loop of plant and filter)
     lqr_cost: float  # the cost of the same LQR gain on the true state: what full knowledge would buy
+    controller: LinearController  # the same as a controller that simulate runs, z = X_hat[k|k-1]
 
 
-def lqg(model: LinearModel, *, measurement_floor: float = 1e-9) -> Lqg:
+def lqg(model: LinearModel, *, measurement_floor: float = 1e-9, initial: np.ndarray | None = None) -> Lqg:
     """The cost floor of any causal controller of the linear model (LQG: the separation principle).
     The observation has no noise of its own (the sensory noise is a state), so the filter's
     measurement covariance is `measurement_floor` times the observations' variance scale, enough for the
-    Riccati equation and far below every noise of the model."""
+    Riccati equation and far below every noise of the model (raised by factors of 100, at most three
+    times, where the Riccati solver cannot order that pencil). The controller's filter starts from
+    the reset's law `initial` (reset_covariance): its first estimate is E[X | y[0]], so that a lean at
+    the reset is seen as a lean rather than as a filter error; without it, from 0."""
     A, B, C, W = model.A, model.B, model.C, model.G @ model.G.T
     n = A.shape[0]
-    R = np.array([[model.w_tau]])
-    P = linalg.solve_discrete_are(A, B, model.Q, R)
-    L = np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A)
+    R, N = model.R, model.N
+    P = linalg.solve_discrete_are(A, B, model.Q, R, s=N)
+    L = np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A + N.T)
     scale = max(float(np.max(np.abs(C @ _lyapunov(A - B @ L, W) @ C.T))), 1e-300)
-    V = measurement_floor * scale * np.eye(C.shape[0])
-    Sigma = linalg.solve_discrete_are(A.T, C.T, W, V)  # the prior covariance X[k|k-1]
+    for attempt in range(4):  # a noiseless delayed observation can leave the Riccati pencil too
+        # ill-conditioned at the smallest floor; the cost moves by far less than 1% per factor 100
+        V = measurement_floor * 100.0 ** attempt * scale * np.eye(C.shape[0])
+        try:
+            Sigma = linalg.solve_discrete_are(A.T, C.T, W, V)  # the prior covariance X[k|k-1]
+            break
+        except (ValueError, np.linalg.LinAlgError):
+            if attempt == 3:
+                raise
     M = Sigma @ C.T @ np.linalg.inv(C @ Sigma @ C.T + V)
     # Plant and filter together, state (X, X_hat[k|k-1]): a = F (X, X_hat).
     I = np.eye(n)
@@ -292,10 +437,19 @@ def lqg(model: LinearModel, *, measurement_floor: float = 1e-9) -> Lqg:
     S = _lyapunov(A_cl, G_cl @ G_cl.T)
     Q_cl = np.zeros((2 * n, 2 * n))
     Q_cl[:n, :n] = model.Q
-    Q_cl += model.w_tau * F.T @ F
+    N_cl = np.vstack([N, np.zeros_like(N)])
+    Q_cl += F.T @ R @ F + N_cl @ F + F.T @ N_cl.T
     S_lqr = _lyapunov(A - B @ L, W)
-    lqr_cost = float(np.trace((model.Q + model.w_tau * L.T @ L) @ S_lqr))
-    return Lqg(L, M, float(np.trace(Q_cl @ S)), lqr_cost)
+    lqr_cost = float(np.trace(_policy_cost(model, -L) @ S_lqr))
+    # As a controller of y with z = X_hat[k|k-1]: X_hat[k|k] = (I - M C) z + M y, a = -L X_hat[k|k],
+    # z' = A X_hat[k|k] + B a.
+    closed = A - B @ L
+    # From a reset of covariance S_0, the prior z[0] = S_0 C' (C S_0 C' + V)^-1 y[0]: the filter's
+    # correction of it by the steady gain M is then of the order of V, so the first estimate is
+    # E[X | y[0]].
+    Z = None if initial is None else initial @ C.T @ np.linalg.inv(C @ initial @ C.T + V)
+    controller = LinearController(F=closed @ (I - M @ C), E=closed @ M, H=-L @ (I - M @ C), D=-L @ M, Z=Z)
+    return Lqg(L, M, float(np.trace(Q_cl @ S)), lqr_cost, controller)
 
 
 # Starting PDs for the search, in units of m g l (kp) and m g l s (kd): the first that stabilises
@@ -303,14 +457,27 @@ def lqg(model: LinearModel, *, measurement_floor: float = 1e-9) -> Lqg:
 _START_GAINS = ((1.5, 0.5), (1.2, 0.3), (2.0, 0.7), (1.1, 0.2), (3.0, 1.0), (1.05, 0.1))
 
 
-def best_static_policy(p: _core.Params) -> Optimum:
+def best_static_policy(p: _core.Params, steps: int | None = None) -> Optimum:
     """The floor of a memoryless linear controller of p's observation on p's own objective: the
-    best PD first (from the first stabilising start), then every entry of K free from it. It needs
-    a torque cost (w_tau > 0): without one, the linear model's best gains grow without bound, as
-    the saturation that would stop them is left out."""
+    best PD first (from the first stabilising start), then every entry of K free from it. The cost
+    is the stationary one, or with `steps` the mean over runs of that many steps from p's reset
+    (episode_cost: what an evaluation of runs that long measures). It needs a torque cost
+    (w_tau > 0): without one, the linear model's best gains grow without bound, as the saturation
+    that would stop them is left out. Two axes: each axis's own floor, their policies side by side
+    (the axes do not interact and their draws are independent, so a gain from one axis's
+    observation to the other's action only adds that axis's noise)."""
     if not p.w_tau > 0:
         raise ValueError("best_static_policy: w_tau is 0, so the linear floor is unbounded (no saturation here)")
+    if p.axes == 1:
+        return _best_static_axis(p, steps)
+    parts = [_best_static_axis(q, steps) for q in axis_params(p)]
+    return Optimum(linalg.block_diag(*(x.K for x in parts)), sum(x.cost for x in parts),
+                   max(x.gradient_norm for x in parts))
+
+
+def _best_static_axis(p: _core.Params, steps: int | None) -> Optimum:
     model = linearise(p)
+    initial = None if steps is None else reset_covariance(p)
     mgl = p.mass * p.gravity * p.length
     for kp, kd in _START_GAINS:
         K0 = pd_policy(model, p, kp * mgl, kd * mgl)
@@ -320,4 +487,17 @@ def best_static_policy(p: _core.Params) -> Optimum:
         raise ValueError("best_static_policy: no starting PD stabilises the linear model")
     pd_only = np.zeros(K0.size, dtype=bool)
     pd_only[:2] = True
-    return best_linear_policy(model, best_linear_policy(model, K0, free=pd_only).K)
+    best_pd = best_linear_policy(model, K0, free=pd_only, steps=steps, initial=initial)
+    return best_linear_policy(model, best_pd.K, steps=steps, initial=initial)
+
+
+@functools.lru_cache(maxsize=64)
+def _runs_floor(params_json: str, steps: int) -> float:
+    return best_static_policy(params_from_dict(json.loads(params_json)), steps=steps).cost
+
+
+def runs_floor(p: _core.Params, seconds: float) -> float:
+    """The best static linear policy's mean cost per step over runs of `seconds` from p's reset:
+    the floor that an evaluation's mean cost per step is measured against (remembered per model,
+    as a sweep asks it once per seed)."""
+    return _runs_floor(json.dumps(params_to_dict(p), sort_keys=True), int(round(seconds / p.dt)))

@@ -60,6 +60,20 @@ class ContextPolicy:
     inputs: tuple[float, ...]
 
 
+@dataclasses.dataclass(frozen=True)
+class LinearController:
+    """A linear time-invariant controller of the model's observation y with n states of its own:
+    a = H z + D y,  z' = F z + E y,  z = Z y on the run's first observation (default 0): the LQG and
+    static policies of model.linear. Shapes: F (n, n), E and Z (n, observation_dim),
+    H (action_dim, n), D (action_dim, observation_dim)."""
+
+    F: np.ndarray
+    E: np.ndarray
+    H: np.ndarray
+    D: np.ndarray
+    Z: np.ndarray | None = None
+
+
 PD_REFERENCE_GAINS = (1.3, 0.3)  # kp/(m g l), kd/(m g l) in s: the hand-tuned reference of the thesis model
 
 
@@ -108,7 +122,7 @@ Trajectory.__doc__ = "One simulated run; every array has shape (n,).\n\n" + "\n"
 def simulate(
     params: _core.Params | dict | None = None,
     *,
-    policy: ClassicalController | _core.Mlp | ContextPolicy | None = None,
+    policy: ClassicalController | _core.Mlp | ContextPolicy | LinearController | None = None,
     actions: np.ndarray | None = None,
     duration: float | None = None,
     n_steps: int | None = None,
@@ -121,7 +135,7 @@ def simulate(
     """Simulate a closed-loop (policy) or open-loop (actions) run in C++.
 
     params: Params or a dict of overrides of the defaults (may name a "preset").
-    policy: ClassicalController, Mlp (trained actor) or ContextPolicy; default the PD reference
+    policy: ClassicalController, Mlp (trained actor), ContextPolicy or LinearController; default the PD reference
         (with the ML axis, the same relative gains on the ML axis unless the controller gives its own).
     actions: open-loop action sequence, shape (n,), or (n, 2) with the ML axis, instead of a policy.
     duration (s) or n_steps: run length for a policy (default 60 s).
@@ -158,7 +172,11 @@ def simulate(
             raw = _core.simulate_mlp(p, policy, n_steps, **common)
         elif isinstance(policy, ContextPolicy):
             raw = _core.simulate_context(p, policy.mlp, list(policy.inputs), n_steps, **common)
+        elif isinstance(policy, LinearController):
+            Z = np.zeros(np.shape(policy.E)) if policy.Z is None else policy.Z
+            raw = _core.simulate_linear(p, *(np.asarray(x, dtype=float) for x in (policy.F, policy.E, policy.H,
+                                                                                 policy.D, Z)), n_steps, **common)
         else:
-            raise TypeError(f"policy must be a ClassicalController, an Mlp or a ContextPolicy, "
+            raise TypeError(f"policy must be a ClassicalController, an Mlp, a ContextPolicy or a LinearController, "
                             f"got {type(policy).__name__}")
     return Trajectory(dt=p.dt, **raw)
