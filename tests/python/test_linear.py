@@ -181,20 +181,32 @@ def test_the_cost_gradient_is_the_finite_difference_of_the_cost(w_rate):
         assert g[i] == pytest.approx(fd, rel=3e-3)
 
 
-def test_the_best_policies_are_ordered_and_the_best_static_one_is_a_local_optimum():
-    """best static linear policy <= best PD <= the fitted PD, on the default's objective; no small
-    change of the best static policy lowers its cost."""
+@pytest.mark.parametrize("steps", [None, 6000])
+def test_the_best_policies_are_ordered_and_the_best_static_one_is_a_local_optimum(steps):
+    """best static linear policy <= best PD <= the fitted PD, on the default's objective, for quiet
+    standing (stationary) and over runs of 60 s from the reset; over the runs (the floor that is
+    reported) the search converges and no small change of its policy lowers the cost. For quiet
+    standing the search runs towards the stability boundary (a near-integrator over the efference
+    copy) and is only checked to be below the PDs."""
     p, model, fitted = _fitted_pd(w_omega=0.045, w_tau=0.123, observe_efference=True)
+    initial = None if steps is None else linear.reset_covariance(p)
+
+    def cost(K):
+        return linear.stationary_cost(model, K) if steps is None else linear.episode_cost(model, K, steps, initial)
+
     pd_only = np.zeros(fitted.size, dtype=bool)
     pd_only[:2] = True
-    best_pd = linear.best_linear_policy(model, fitted, free=pd_only)
-    best = linear.best_linear_policy(model, best_pd.K)
-    assert best.cost <= best_pd.cost <= linear.stationary_cost(model, fitted)
+    best_pd = linear.best_linear_policy(model, fitted, free=pd_only, steps=steps, initial=initial)
+    best = linear.best_linear_policy(model, best_pd.K, steps=steps, initial=initial)
+    assert best.cost <= best_pd.cost <= cost(fitted)
     assert best.cost < best_pd.cost  # the efference copy is worth something
+    if steps is None:
+        return
+    assert best.gradient_norm < 1e-2
     rng = np.random.default_rng(0)
     for _ in range(20):
         nudged = best.K * (1 + 1e-3 * rng.standard_normal(best.K.size))
-        assert linear.stationary_cost(model, nudged) >= best.cost * (1 - 1e-9)
+        assert cost(nudged) >= best.cost * (1 - 1e-9)
 
 
 @pytest.mark.parametrize("w_rate", [0.0, 20.0])

@@ -2,6 +2,7 @@
 on, it follows the numpy reference; its outputs, controller, Gymnasium env, the dataset's
 two-axis measures, the population comparison and the statokinesigram."""
 
+import json
 import numpy as np
 import pytest
 
@@ -199,3 +200,17 @@ def test_statokinesigram_is_a_figure_of_two_panels():
     fig = plots.statokinesigram(rng.normal(size=500), rng.normal(size=500), rng.normal(size=400),
                                 rng.normal(size=400), human_label="BDS00001")
     assert len(fig.axes) == 2 and fig.axes[0].get_xlabel() == "ML COP (mm)"
+
+
+def test_the_one_axis_default_is_the_two_axis_young_adults_ap_axis():
+    """young_adult (configs/default.json) takes young_adult_2d's AP axis, which was fitted with the
+    population table: every AP parameter, the AP gains and their intervals are the same."""
+    from pendulum_core.model.params import preset_path
+
+    one, two = (json.loads(preset_path(name).read_text()) for name in ("young_adult", "young_adult_2d"))
+    p1, p2 = pc.make_params(preset="young_adult"), pc.make_params(preset="young_adult_2d")
+    ap_fields = [n for n in pc.param_names() if not n.startswith("ml_") and n != "ml_axis"]
+    assert {n: getattr(p1, n) for n in ap_fields} == {n: getattr(p2, n) for n in ap_fields}
+    assert (one["controller"]["kp"], one["controller"]["kd"]) == (two["controller"]["kp"], two["controller"]["kd"])
+    for name in ("slow_disturbance", "kp", "kd"):
+        assert one["intervals"][name] == two["intervals"][name]

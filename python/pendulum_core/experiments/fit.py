@@ -286,7 +286,7 @@ class Problem:
         run_dir = pathlib.Path(self.work_dir) / tag
         if run_dir.exists():
             shutil.rmtree(run_dir)
-        result = trainer.train(cfg, run_dir, train=self.train_exe or None)
+        result = trainer.train(cfg, run_dir, train=self.train_exe or None, floor=False)  # nothing reads it here
         if result.status == "diverged":  # the losses went non-finite: a candidate that cannot be trained
             return None
         (run_dir / "checkpoint.pt").unlink(missing_ok=True)  # the replay buffer: tens of MB per candidate
