@@ -209,15 +209,15 @@ TEST_CASE("every schema field is documented, named once, and its default lies wi
 TEST_CASE("a preset carries the controller fitted with it, and the config's own gains win", "[config][preset]") {
   const Config young = parse_config(R"({"env": {"preset": "young_adult"}})", "cfg.json");
   CHECK(young.env.stiffness == 351.0);
-  CHECK(young.train.reference[0].kp == 1.126);
-  CHECK(young.train.reference[0].kd == 0.4467);
+  CHECK(young.train.reference[0].kp == 1.05);
+  CHECK(young.train.reference[0].kd == 0.3233);
   CHECK(young.train.reference[0].ki == 0.0);
   const Config two = parse_config(R"({"env": {"preset": "young_adult_2d"}})", "cfg.json");
   CHECK(two.train.reference[1].kp == 1.299);
   CHECK(two.train.reference[1].kd == 0.07209);
   const Config own = parse_config(R"({"env": {"preset": "young_adult"}, "train": {"reference_kp": 1.7}})", "cfg.json");
   CHECK(own.train.reference[0].kp == 1.7);
-  CHECK(own.train.reference[0].kd == 0.4467);  // the preset's, where the config sets none
+  CHECK(own.train.reference[0].kd == 0.3233);  // the preset's, where the config sets none
   CHECK(parse_config(R"({"env": {"preset": "thesis"}})", "cfg.json").train.reference[0].kp == 1.3);
 }
 
@@ -229,7 +229,7 @@ TEST_CASE("a recipe is a named base between the preset and the config's own sect
   CHECK(c.env.observe_efference);
   CHECK(c.env.stiffness == 351.0);  // the preset's model
   CHECK(c.train.total_steps == 30000);
-  CHECK(c.train.reference[0].kp == 1.126);  // the preset's controller
+  CHECK(c.train.reference[0].kp == 1.05);  // the preset's controller
   // The config's own values, then --set, win over the recipe's.
   const Config own = parse_config(R"({"recipe": "td3_fitted", "agent": {"tau": 0.01}, "env": {"w_omega": 0.2}})",
                                   "cfg.json", {"agent.smooth_spatial=1"});

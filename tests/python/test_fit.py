@@ -405,3 +405,23 @@ def test_a_fit_needs_a_target(shared_data, tmp_path, capsys):
     with pytest.raises(SystemExit):
         fit.main(["--no-ray", "--data", str(shared_data), "--out", str(tmp_path)])
     assert "give --target or --recording" in capsys.readouterr().err
+
+
+def test_an_lqg_fit_finds_objective_weights_whose_optimum_sways_like_the_person():
+    """--controller lqg: each candidate is the LQG optimum of its own reward weights. A stand-in
+    person is that optimum at known weights (other seeds); from weights 10x and 20x off, the fit
+    finds weights whose optimum is as close to the person as the true weights' own optimum is.
+    (The weights are found along a ridge: w_rate / w_tau is what the sway tells best.)"""
+    from pendulum_core.model import linear
+
+    p = pc.make_params(preset="delayed", w_omega=0.1, w_tau=0.5, w_rate=5.0)
+    person = fit.simulated_target(p, linear.lqg_controller(p).controller, seeds=range(101, 107))
+    free = (fit.FreeParameter("w_tau", 1e-3, 10.0, True), fit.FreeParameter("w_rate", 1e-2, 1e3, True))
+    base = {"env": {"preset": "delayed", "w_omega": 0.1, "w_tau": 0.05, "w_rate": 100.0}}
+    problem = fit.Problem("lqg", base, free, person.profile, seeds=(1, 2, 3, 4, 5, 6))
+    start = fit.score(pc.params_from_dict(base["env"]), linear.lqg_controller(pc.params_from_dict(base["env"])).controller,
+                      person.profile, seeds=problem.seeds)
+    truth = fit.score(p, linear.lqg_controller(p).controller, person.profile, seeds=problem.seeds)
+    result = fit.minimise(problem, max_evals=120)
+    assert result.evaluation.distance <= 1.2 * truth.distance < start.distance
+    assert result.best["w_rate"] / result.best["w_tau"] == pytest.approx(10.0, rel=0.5)

@@ -11,6 +11,9 @@ A run that falls makes the candidate FALL_PENALTY + its fraction of fallen runs.
 
 - classical: tau_nc = -kp y_theta - kd y_omega - ki int y_theta on the delayed, noisy observation;
   gains kp, kd, ki in units of m g l (1, s, 1/s). A candidate is a few C++ simulations.
+- lqg: the optimum of the candidate's own objective (its reward weights w_omega, w_tau, w_rate):
+  the LQG controller of the linearised model (model.linear), solved for each candidate, run in
+  C++. No training: what a learner that reached its objective's optimum would do.
 - learned: every candidate trains a controller with build/train on the base config plus the
   candidate's --set overrides (a dedicated controller per candidate), then simulates its final actor (as the report does).
   With --context-policy RUN_DIR, a candidate is only simulations of that run's context
@@ -157,6 +160,15 @@ LEARNED_FREE = (
 )
 
 
+# LQG: the objective's weights decide its optimum's sway (the model is the base's). A torque cost
+# is needed: without one the linear model's gains grow without bound.
+LQG_FREE = (
+    FreeParameter("w_omega", 1e-3, 1e3, True),
+    FreeParameter("w_tau", 1e-4, 1e3, True),
+    FreeParameter("w_rate", 1e-2, 1e6, True),
+)
+
+
 _CONTEXT_RUNS: dict = {}  # run directory -> ContextPolicyRun, per process
 
 
@@ -183,7 +195,7 @@ class Condition:
 class Problem:
     """Everything a worker needs to evaluate a candidate (pickled to Ray once)."""
 
-    controller: str  # classical or learned
+    controller: str  # classical, lqg or learned
     base_config: dict  # a trainer config (env may name a preset)
     free: tuple[FreeParameter, ...]
     target: dist.SwayProfile | None  # None: a fit to population targets alone
@@ -253,6 +265,10 @@ class Problem:
         params = params_from_dict(cfg.get("env", {}))
         if self.controller == "classical":
             policy = reference_controller(cfg, params)
+        elif self.controller == "lqg":
+            from ..model import linear
+
+            policy = linear.lqg_controller(params).controller
         elif self.context_policy:
             policy = self.context_run().at(params)
         else:
@@ -694,7 +710,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--romberg-weight", type=float, default=1.0,
                     help="a joint fit of eyes open and closed: weight of w ln(model quotient / data quotient)^2 "
                          "per measure, the data's quotient being the median over its subjects (0 = off)")
-    ap.add_argument("--controller", choices=("classical", "learned"), default="classical")
+    ap.add_argument("--controller", choices=("classical", "lqg", "learned"), default="classical",
+                    help="classical: the PD; lqg: the optimum of the candidate's objective (no training); "
+                         "learned: a trained actor per candidate")
     ap.add_argument("--base", default=None,
                     help="trainer config to start from (default configs/studies/delayed/delayed.json)")
     ap.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
@@ -748,7 +766,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     population_specs = [t for t in args.target or [] if t.startswith("population:")]
     profile_specs = [t for t in args.target or [] if not t.startswith("population:")]
-    defaults = CLASSICAL_FREE if args.controller == "classical" else LEARNED_FREE
+    defaults = {"classical": CLASSICAL_FREE, "lqg": LQG_FREE}.get(args.controller, LEARNED_FREE)
     visions = {spec.split(":")[2] if spec.count(":") >= 2 else "Open" for spec in args.target or []}
     if len(profile_specs) > 1 or len(visions) > 1:
         defaults = defaults + VISION_FREE
@@ -865,7 +883,7 @@ def main(argv: list[str] | None = None) -> int:
                       quotients=quotients, quotient_weight=args.romberg_weight,
                       population=main_population, population_weight=args.population_weight, ml_target=ml(target),
                       context_policy=str(context_run.path.resolve()) if context_run else "")
-    max_evals = args.max_evals or (1500 if args.controller == "classical" or context_run else 48)
+    max_evals = args.max_evals or (1500 if args.controller in ("classical", "lqg") or context_run else 48)
     log = lambda msg: print(f"[fit] {msg}", file=sys.stderr, flush=True)  # noqa: E731
     described = [f"{t.name} ({len(t.trials)} trials)" for t in targets] + \
         [f"{p.name} ({len(p.subjects)} subjects)" for p in populations]
@@ -892,7 +910,7 @@ def main(argv: list[str] | None = None) -> int:
         log(f"generation {generation}: {evals}/{budget} candidates, best distance {best:.4f}, "
             f"{elapsed:.1f} s, at most ~{left:.0f} s left")
 
-    select = args.select if args.select is not None else (10 if args.controller == "classical" else 0)
+    select = args.select if args.select is not None else (10 if args.controller in ("classical", "lqg") else 0)
     result = minimise(problem, sigma0=args.sigma0, popsize=args.popsize, max_evals=max_evals, seed=args.seed,
                       ray=ray, progress=progress, on_generation=lambda h: write_history(out / "history.csv", h),
                       select=select)

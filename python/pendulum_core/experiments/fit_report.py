@@ -21,6 +21,10 @@ def _policy(problem, result):
     params = params_from_dict(result.config.get("env", {}))
     if problem.controller == "classical":
         return params, reference_controller(result.config, params)
+    if problem.controller == "lqg":
+        from ..model.linear import lqg_controller
+
+        return params, lqg_controller(params).controller
     if problem.context_policy:  # the context policy at the fitted values
         return params, problem.context_run().at(params)
     from .._core import load_mlp

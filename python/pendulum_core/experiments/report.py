@@ -175,7 +175,7 @@ def main(argv: list[str] | None = None) -> int:
 
         log("the linearised model's best static linear policy and LQG controller")
         floor = linear.best_static_policy(p, steps=int(round(args.seconds / p.dt)))
-        control = linear.lqg(linear.linearise(p), initial=linear.reset_covariance(p))
+        control = linear.lqg_controller(p)
         optimal = {"best static linear policy": linear.static_controller(floor.K), "LQG": control.controller}
     optimal_runs = {name: protocol.simulate_runs(p, policy, spec) for name, policy in optimal.items()}
     optimal_cost = {name: float(np.mean(np.concatenate([-t.reward for t in runs])))

@@ -452,6 +452,12 @@ def lqg(model: LinearModel, *, measurement_floor: float = 1e-9, initial: np.ndar
     return Lqg(L, M, float(np.trace(Q_cl @ S)), lqr_cost, controller)
 
 
+def lqg_controller(p: _core.Params) -> Lqg:
+    """The LQG controller of p's linearised model, its filter started from p's reset: the one that
+    simulate runs from a reset."""
+    return lqg(linearise(p), initial=reset_covariance(p))
+
+
 # Starting PDs for the search, in units of m g l (kp) and m g l s (kd): the first that stabilises
 # the linear model is used.
 _START_GAINS = ((1.5, 0.5), (1.2, 0.3), (2.0, 0.7), (1.1, 0.2), (3.0, 1.0), (1.05, 0.1))

@@ -62,7 +62,7 @@ def floors(config: dict, spec: protocol.Protocol, run_dirs=(), actor: str = "bes
     best = linear.best_static_policy(p, steps=steps)
     quiet = linear.best_static_policy(p)  # the stationary optimum, for quiet standing
     pd = _best_pd(p, model, steps, initial)
-    control = linear.lqg(model, initial=initial)
+    control = linear.lqg_controller(p)
     log(f"floors solved in {time.perf_counter() - t0:.0f} s")
     classical = reference_controller(config, p)
     K_classical = linear.pd_policy(model, p, [g[0] for g in classical.gains], [g[1] for g in classical.gains])
