@@ -268,3 +268,39 @@ def test_the_floors_study_sets_each_controller_against_the_floor_of_its_runs(tmp
     assert floors.main(["--config", str(pathlib.Path(__file__).parents[2] / "configs" / "default.json"),
                         "--seeds", "1", "--seconds", "10", "--out", str(tmp_path)]) == 0
     assert "| LQG |" in (tmp_path / "report.md").read_text() and (tmp_path / "floors.json").exists()
+
+
+def test_an_observation_history_is_the_past_observations_and_lowers_the_floor_towards_lqg():
+    """with_observation_history: the appended entries are y[k - lag] exactly, stepping the
+    extended system; the best static policy of the longer observation is below the memoryless
+    one's and not below LQG, the floor of any causal controller."""
+    p = pc.make_params(preset="young_adult", w_omega=0.045, w_tau=0.123, w_rate=20.0)
+    model = linear.linearise(p)
+    initial = linear.reset_covariance(p)
+    extended, initial_x = linear.with_observation_history(model, initial, (5, 10))
+    assert len(extended.observation) == 3 * len(model.observation)
+    assert extended.observation[-1] == "y_omega[-10]"
+    rng = np.random.default_rng(1)
+    mgl = p.mass * p.gravity * p.length
+    K = linear.pd_policy(model, p, 1.2 * mgl, 0.4 * mgl)
+    x, xe = np.zeros(model.A.shape[0]), np.zeros(extended.A.shape[0])
+    seen = []
+    for k in range(40):
+        w = rng.standard_normal(model.G.shape[1])
+        y, ye = model.C @ x, extended.C @ xe
+        np.testing.assert_allclose(ye[:y.size], y, atol=1e-15)
+        seen.append(y)
+        for j, lag in enumerate((5, 10)):
+            if k >= lag:
+                np.testing.assert_allclose(ye[(j + 1) * y.size:(j + 2) * y.size], seen[k - lag], atol=1e-15)
+        a = float(K @ y)
+        x = model.A @ x + model.B[:, 0] * a + model.G @ w
+        xe = extended.A @ xe + extended.B[:, 0] * a + extended.G @ w
+    assert np.allclose(initial_x[:initial.shape[0], :initial.shape[0]], initial)
+    memoryless = linear.best_static_policy(p)
+    K0 = np.concatenate([memoryless.K, np.zeros(len(extended.observation) - memoryless.K.size)])
+    assert linear.stationary_cost(extended, K0) == pytest.approx(memoryless.cost, rel=1e-9)
+    with_memory = linear.best_linear_policy(extended, K0)
+    assert linear.lqg(model).cost * (1 - 0.02) <= with_memory.cost < memoryless.cost
+    with pytest.raises(ValueError, match="lags must be >= 1"):
+        linear.with_observation_history(model, initial, (0,))

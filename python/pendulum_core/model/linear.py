@@ -452,6 +452,37 @@ def lqg(model: LinearModel, *, measurement_floor: float = 1e-9, initial: np.ndar
     return Lqg(L, M, float(np.trace(Q_cl @ S)), lqr_cost, controller)
 
 
+def with_observation_history(model: LinearModel, initial: np.ndarray, lags) -> tuple[LinearModel, np.ndarray]:
+    """The model whose observation also holds y[k - lag] for each lag (steps, >= 1), as an actor
+    with that much memory of its observations would see it: a shift register of the past
+    observations joins the state. With it, the reset's covariance `initial` extended so that the
+    past observations equal the reset's (the reset holds the body still, as the delay line does).
+    Returns (model, initial)."""
+    lags = sorted({int(x) for x in lags})
+    if not lags or lags[0] < 1:
+        raise ValueError(f"with_observation_history: lags must be >= 1 steps, got {lags}")
+    n, p, depth = model.A.shape[0], model.C.shape[0], lags[-1]
+    size = n + depth * p
+    A = np.zeros((size, size))
+    A[:n, :n] = model.A
+    A[n:n + p, :n] = model.C  # the register's first slot takes this step's y
+    for j in range(1, depth):
+        A[n + j * p:n + (j + 1) * p, n + (j - 1) * p:n + j * p] = np.eye(p)
+    rows = [np.hstack([model.C, np.zeros((p, depth * p))])]
+    for lag in lags:  # slot lag - 1 holds y[k - lag]
+        r = np.zeros((p, size))
+        r[:, n + (lag - 1) * p:n + lag * p] = np.eye(p)
+        rows.append(r)
+    pad = np.zeros((depth * p, model.B.shape[1]))
+    extended = LinearModel(
+        A, np.vstack([model.B, pad]), np.vstack([model.G, np.zeros((depth * p, model.G.shape[1]))]), np.vstack(rows),
+        linalg.block_diag(model.Q, np.zeros((depth * p, depth * p))), model.R, np.vstack([model.N, pad]),
+        model.names + tuple(f"{o}@{j}" for j in range(1, depth + 1) for o in model.observation),
+        model.observation + tuple(f"{o}[-{lag}]" for lag in lags for o in model.observation))
+    T = np.vstack([np.eye(n)] + [model.C] * depth)
+    return extended, T @ initial @ T.T
+
+
 def lqg_controller(p: _core.Params) -> Lqg:
     """The LQG controller of p's linearised model, its filter started from p's reset: the one that
     simulate runs from a reset."""
