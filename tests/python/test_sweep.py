@@ -514,3 +514,11 @@ def test_the_sweep_figure_has_a_column_per_varied_parameter_and_a_row_per_measur
     assert axes[1, 0].get_ylabel() == "AP RMS (mm)" and axes[1, 1].get_xlabel() == "agent.algorithm"
     fig.savefig(tmp_path / "f.png")
     assert (tmp_path / "f.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_every_shipped_sweep_file_parses_and_has_its_own_out_folder():
+    root = pathlib.Path(__file__).resolve().parents[2]
+    files = sorted((root / "configs" / "studies").glob("*/sweeps/*.json"))
+    assert files
+    outs = [spec_.load_sweep(f).out for f in files]
+    assert len(set(outs)) == len(outs)
