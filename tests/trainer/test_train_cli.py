@@ -341,3 +341,33 @@ def test_the_package_command_starts_the_trainer(train_exe, tmp_path):
     assert ours.returncode == 0 and ours.stdout == direct.stdout and json.loads(ours.stdout)["train"]["total_steps"] == 3000
     bad = via("--config", cfg, "--set", "agent.gama=0.9")
     assert bad.returncode == 2 and "agent.gama" in bad.stderr
+
+
+def test_the_package_command_gives_each_evaluation_against_the_floor_and_resumes(train_exe, tmp_path):
+    """With a torque cost, python -m pendulum_core train passes the linearised model's floor over
+    eval_seconds (model.linear.runs_floor) as train.cost_floor: each eval record's cost_vs_floor is
+    its mean cost over it. A killed run resumes through the same command (a resumed run keeps its
+    config, floor included). Without a torque cost there is no floor and no such key."""
+    import sys
+
+    from pendulum_core.model.linear import runs_floor
+    from pendulum_core.model.params import params_from_dict
+
+    cfg = write_config(tmp_path / "cfg.json", {"env": {"w_tau": 0.1}})
+    via = lambda *args: subprocess.run([sys.executable, "-m", "pendulum_core", "train", *map(str, args)],  # noqa: E731
+                                       capture_output=True, text=True, timeout=300)
+    run_dir = tmp_path / "run"
+    killed = via("--config", cfg, "--run-dir", run_dir, "--kill-at-step", 1500)
+    assert killed.returncode == 137 and "cost floor:" in killed.stderr
+    resumed = via("--resume", run_dir)
+    assert resumed.returncode == 0, resumed.stderr
+    config = json.loads((run_dir / "config.json").read_text())
+    floor = runs_floor(params_from_dict(config["env"]), 10.0)
+    assert config["train"]["cost_floor"] == pytest.approx(floor, rel=1e-12)
+    evals = [json.loads(line) for line in (run_dir / "log.jsonl").read_text().splitlines() if '"eval"' in line]
+    assert len(evals) == 3
+    for e in evals:
+        assert e["cost_vs_floor"] == pytest.approx(e["mean_cost"] / floor, rel=1e-8)
+    plain = via("--config", write_config(tmp_path / "plain.json"), "--run-dir", tmp_path / "plain")
+    assert plain.returncode == 0 and "cost floor:" not in plain.stderr
+    assert "cost_vs_floor" not in (tmp_path / "plain" / "log.jsonl").read_text()

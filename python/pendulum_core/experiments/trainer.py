@@ -138,7 +138,7 @@ def main(argv: list[str]) -> int:
         print(f"error: {e}", file=sys.stderr)
         return 2
     argv = list(argv)
-    if not any(a in argv for a in ("--dump-config", "--help", "-h")):
+    if not any(a in argv for a in ("--dump-config", "--help", "-h", "--resume")):  # a resumed run keeps its own
         r = subprocess.run([str(exe), *argv, "--dump-config"], capture_output=True, text=True)
         if r.returncode == 0:  # otherwise the run itself says what is wrong
             t0 = time.perf_counter()
