@@ -205,3 +205,18 @@ def test_stability_curves_draws_every_run_against_the_pd_lines():
     assert np.array_equal(lines["seed 0"].get_ydata(), curves["seed 0"][1])
     assert np.array_equal(lines["seed 1"].get_xdata(), steps)
     assert lines["3x PD (target)"].get_ydata()[0] == 3.0
+
+
+def test_a_model_without_floors_still_gets_its_report(tmp_path, monkeypatch):
+    from pendulum_core.model import linear
+
+    def refuse(*args, **kwargs):
+        raise ValueError("best_static_policy: no starting PD stabilises the linear model")
+
+    monkeypatch.setattr(linear, "best_static_policy", refuse)
+    run = make_run(tmp_path, w_tau=0.1)
+    out = tmp_path / "out"
+    assert report.main([str(run), "--out", str(out), "--seeds", "1", "--seconds", "20", "--no-animation"]) == 0
+    md = (out / "report.md").read_text()
+    assert "| measure | unit | learned controller | classical controller | p5 |" in md
+    assert "best static linear policy" not in md

@@ -151,8 +151,11 @@ def evaluate_run(run_dir, *, actor: str = "last", **evaluation) -> dict[str, flo
         # runs (none without a torque cost: linear gains grow without saturation)
         from ..model.linear import runs_floor
 
-        out["best_linear_cost"] = runs_floor(run.params, spec.seconds)
-        out["cost_vs_best_linear"] = ev.mean_cost / out["best_linear_cost"]
+        try:
+            out["best_linear_cost"] = runs_floor(run.params, spec.seconds)
+            out["cost_vs_best_linear"] = ev.mean_cost / out["best_linear_cost"]
+        except (ValueError, np.linalg.LinAlgError):  # a model the linear floor cannot handle: no ratio
+            pass
     table = spec.reference()
     values = ev.sway.values if ev.sway else {}
     rows = protocol.compare_to_people(ev, table)

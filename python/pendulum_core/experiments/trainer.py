@@ -142,7 +142,11 @@ def main(argv: list[str]) -> int:
         r = subprocess.run([str(exe), *argv, "--dump-config"], capture_output=True, text=True)
         if r.returncode == 0:  # otherwise the run itself says what is wrong
             t0 = time.perf_counter()
-            value = cost_floor(json.loads(r.stdout))
+            try:
+                value = cost_floor(json.loads(r.stdout))
+            except ValueError as e:  # a model the linear floor cannot handle still trains
+                print(f"cost floor: none ({e})", file=sys.stderr)
+                value = None
             if value is not None:
                 print(f"cost floor: {value:.4g} per step, the linearised model's best static linear policy "
                       f"(computed in {time.perf_counter() - t0:.0f} s)", file=sys.stderr)
