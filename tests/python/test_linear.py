@@ -148,7 +148,9 @@ def test_two_axes_are_their_axes_side_by_side():
     # A gain across axes is not wanted: the cost does not fall along one, to first order.
     cross = np.concatenate([grad[0, len(ap.observation):], grad[1, :len(ap.observation)]])
     assert np.abs(cross).max() * np.abs(best.K).max() / J < 1e-8
-    control = linear.lqg(model, initial=linear.reset_covariance(p))
+    control = linear.lqg_controller(p)  # each axis's own LQG, side by side: the whole system's
+    assert control.cost == pytest.approx(linear.lqg(model).cost, rel=0.01)
+    assert control.lqr_cost == pytest.approx(linear.lqg(model).lqr_cost, rel=1e-6)
     assert control.lqr_cost < control.cost < best.cost
     costs = []
     for s in range(40):

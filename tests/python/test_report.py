@@ -218,5 +218,6 @@ def test_a_model_without_floors_still_gets_its_report(tmp_path, monkeypatch):
     out = tmp_path / "out"
     assert report.main([str(run), "--out", str(out), "--seeds", "1", "--seconds", "20", "--no-animation"]) == 0
     md = (out / "report.md").read_text()
-    assert "| measure | unit | learned controller | classical controller | p5 |" in md
+    # The LQG column stands on its own; the static floor and its ratio are left out.
+    assert "| measure | unit | learned controller | classical controller | LQG | p5 |" in md
     assert "best static linear policy" not in md

@@ -176,11 +176,13 @@ def main(argv: list[str] | None = None) -> int:
         log("the linearised model's best static linear policy and LQG controller")
         try:
             floor = linear.best_static_policy(p, steps=int(round(args.seconds / p.dt)))
-            control = linear.lqg_controller(p)
-            optimal = {"best static linear policy": linear.static_controller(floor.K), "LQG": control.controller}
-        except (ValueError, np.linalg.LinAlgError) as e:  # the report stands without them
-            log(f"no optimal-control floors for this model: {e}")
-            floor, optimal = None, {}
+            optimal["best static linear policy"] = linear.static_controller(floor.K)
+        except (ValueError, np.linalg.LinAlgError) as e:  # the report stands without it
+            log(f"no best static linear policy for this model: {e}")
+        try:
+            optimal["LQG"] = linear.lqg_controller(p).controller
+        except (ValueError, np.linalg.LinAlgError) as e:
+            log(f"no LQG controller for this model: {e}")
     optimal_runs = {name: protocol.simulate_runs(p, policy, spec) for name, policy in optimal.items()}
     optimal_cost = {name: float(np.mean(np.concatenate([-t.reward for t in runs])))
                     for name, runs in optimal_runs.items()}

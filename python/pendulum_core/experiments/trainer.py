@@ -12,6 +12,8 @@ import sys
 import time
 from dataclasses import dataclass
 
+import numpy as np
+
 from ..paths import BUILD
 
 DIVERGED = 3  # build/train's exit status for a non-finite loss or action
@@ -105,8 +107,8 @@ def train(config, run_dir, *, overrides: dict | None = None, train=None, overwri
     if floor:
         try:
             value = cost_floor(resolve(config, overrides, train=train))
-        except (TrainerError, TrainerFailed, ValueError):
-            value = None  # the launch itself says what is wrong
+        except (TrainerError, TrainerFailed, ValueError, np.linalg.LinAlgError):
+            value = None  # the launch itself says what is wrong; a model without a floor still trains
         if value is not None:
             overrides = {**(overrides or {}), "train.cost_floor": value}
     cmd = [str(exe), *config_args(config, overrides), "--run-dir", str(run_path), *extra_args]
@@ -138,15 +140,18 @@ def main(argv: list[str]) -> int:
         print(f"error: {e}", file=sys.stderr)
         return 2
     argv = list(argv)
-    if not any(a in argv for a in ("--dump-config", "--help", "-h", "--resume")):  # a resumed run keeps its own
+    own_floor = any(a.startswith("train.cost_floor=") for a in argv)  # the user's, 0 (none) included
+    if not own_floor and not any(a in argv for a in ("--dump-config", "--help", "-h", "--resume")):
         r = subprocess.run([str(exe), *argv, "--dump-config"], capture_output=True, text=True)
         if r.returncode == 0:  # otherwise the run itself says what is wrong
             t0 = time.perf_counter()
             try:
                 value = cost_floor(json.loads(r.stdout))
-            except ValueError as e:  # a model the linear floor cannot handle still trains
+            except (ValueError, np.linalg.LinAlgError) as e:  # a model the linear floor cannot handle still trains
                 print(f"cost floor: none ({e})", file=sys.stderr)
                 value = None
+            except KeyboardInterrupt:
+                return 130
             if value is not None:
                 print(f"cost floor: {value:.4g} per step, the linearised model's best static linear policy "
                       f"(computed in {time.perf_counter() - t0:.0f} s)", file=sys.stderr)

@@ -200,15 +200,32 @@ def _axis_model(p: _core.Params) -> LinearModel:
     return LinearModel(A, B, G, np.array(rows), Q, R, N, tuple(names), tuple(observation))
 
 
+# Above this size the direct Lyapunov solve (a system of n^2 unknowns) costs seconds and
+# gigabytes; a bilinear solution is then refined by doubling instead.
+_DIRECT_MAX = 60
+
+
 def _lyapunov(A: np.ndarray, W: np.ndarray) -> np.ndarray:
     """S = A S A' + W. scipy's bilinear solver warns near the stability boundary, where a search
-    may step; its residual is checked here instead, and a poor solution is redone directly."""
+    may step; its residual is checked here instead, and a poor solution is redone directly (small
+    systems) or refined: the error E = A S A' + W - S of S solves the same equation, summed by
+    doubling (larger ones)."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", linalg.LinAlgWarning)
         S = linalg.solve_discrete_lyapunov(A, W)
+        scale = max(np.max(np.abs(S)), 1e-300)
         residual = np.max(np.abs(A @ S @ A.T + W - S))
-        if not residual <= 1e-9 * max(np.max(np.abs(S)), 1e-300):
-            S = linalg.solve_discrete_lyapunov(A, W, method="direct")
+        if residual <= 1e-9 * scale:
+            return S
+        if A.shape[0] <= _DIRECT_MAX:
+            return linalg.solve_discrete_lyapunov(A, W, method="direct")
+        E, Ak = A @ S @ A.T + W - S, A.copy()
+        for _ in range(60):  # S += sum_k A^k E A'^k, 2^60 terms at most
+            S = S + E
+            E = Ak @ E @ Ak.T
+            Ak = Ak @ Ak
+            if np.max(np.abs(E)) <= 1e-12 * scale:
+                break
     return S
 
 
@@ -422,11 +439,14 @@ def lqg(model: LinearModel, *, measurement_floor: float = 1e-9, initial: np.ndar
         V = measurement_floor * 100.0 ** attempt * scale * np.eye(C.shape[0])
         try:
             Sigma = linalg.solve_discrete_are(A.T, C.T, W, V)  # the prior covariance X[k|k-1]
-            break
+            M = Sigma @ C.T @ np.linalg.inv(C @ Sigma @ C.T + V)
+            if _stable((np.eye(n) - M @ C) @ A):  # a filter whose error decays: the solution holds
+                break
         except (ValueError, np.linalg.LinAlgError):
-            if attempt == 3:
-                raise
-    M = Sigma @ C.T @ np.linalg.inv(C @ Sigma @ C.T + V)
+            pass
+        if attempt == 3:
+            raise np.linalg.LinAlgError("lqg: the Kalman filter's Riccati equation has no usable solution, up to a "
+                                        f"measurement floor of {measurement_floor * 100.0 ** attempt:g}")
     # Plant and filter together, state (X, X_hat[k|k-1]): a = F (X, X_hat).
     I = np.eye(n)
     F = -L @ np.hstack([M @ C, I - M @ C])
@@ -485,8 +505,18 @@ def with_observation_history(model: LinearModel, initial: np.ndarray, lags) -> t
 
 def lqg_controller(p: _core.Params) -> Lqg:
     """The LQG controller of p's linearised model, its filter started from p's reset: the one that
-    simulate runs from a reset."""
-    return lqg(linearise(p), initial=reset_covariance(p))
+    simulate runs from a reset. Two axes: each axis's own, side by side (the axes do not interact
+    and their draws are independent, so this is the two-axis system's LQG, at a quarter of the
+    size of its closed loop)."""
+    parts = [lqg(linearise(q), initial=reset_covariance(q)) for q in axis_params(p)]
+    if len(parts) == 1:
+        return parts[0]
+    c = [x.controller for x in parts]
+    block = linalg.block_diag
+    controller = LinearController(F=block(*(x.F for x in c)), E=block(*(x.E for x in c)), H=block(*(x.H for x in c)),
+                                  D=block(*(x.D for x in c)), Z=block(*(x.Z for x in c)))
+    return Lqg(block(*(x.L for x in parts)), block(*(x.M for x in parts)), sum(x.cost for x in parts),
+               sum(x.lqr_cost for x in parts), controller)
 
 
 # Starting PDs for the search, in units of m g l (kp) and m g l s (kd): the first that stabilises

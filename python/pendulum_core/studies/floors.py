@@ -9,7 +9,7 @@ same runs (the floor that sweeps, reports and the trainer's log use), with its s
 - LQR on the true state: the cost of full knowledge, not a controller of the observation
   (analytic only).
 - LQG: a Kalman filter over the linearised state with the LQR gain, started from the reset's law;
-  the floor of any causal controller of the observation.
+  the floor of any causal controller of the observation in quiet standing.
 - the best static linear policy of the observation, and the best PD on it.
 - the config's classical reference (train.reference_kp, ...), the PD fitted with the preset.
 - each run directory given: its actor (--actor best|last).
