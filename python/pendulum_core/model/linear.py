@@ -521,7 +521,7 @@ def lqg_controller(p: _core.Params) -> Lqg:
 
 # Starting PDs for the search, in units of m g l (kp) and m g l s (kd): the first that stabilises
 # the linear model is used.
-_START_GAINS = ((1.5, 0.5), (1.2, 0.3), (2.0, 0.7), (1.1, 0.2), (3.0, 1.0), (1.05, 0.1))
+START_GAINS = ((1.5, 0.5), (1.2, 0.3), (2.0, 0.7), (1.1, 0.2), (3.0, 1.0), (1.05, 0.1))
 
 
 def best_static_policy(p: _core.Params, steps: int | None = None) -> Optimum:
@@ -546,7 +546,7 @@ def _best_static_axis(p: _core.Params, steps: int | None) -> Optimum:
     model = linearise(p)
     initial = None if steps is None else reset_covariance(p)
     mgl = p.mass * p.gravity * p.length
-    for kp, kd in _START_GAINS:
+    for kp, kd in START_GAINS:
         K0 = pd_policy(model, p, kp * mgl, kd * mgl)
         if math.isfinite(stationary_cost(model, K0)):
             break

@@ -66,17 +66,19 @@ def floors(config: dict, spec: protocol.Protocol, run_dirs=(), actor: str = "bes
     log(f"floors solved in {time.perf_counter() - t0:.0f} s")
     classical = reference_controller(config, p)
     K_classical = linear.pd_policy(model, p, [g[0] for g in classical.gains], [g[1] for g in classical.gains])
+    pid = any(g[2] for g in classical.gains)  # an integral is not a static policy: no analytic cost
     rows = {"LQR on the true state (not realisable)": {"stationary": control.lqr_cost}}
     candidates = [("LQG", control.controller, control.cost, None),
                   ("best static linear policy", linear.static_controller(best.K), linear.stationary_cost(model, best.K),
                    best.cost),
                   ("best PD", linear.static_controller(pd), linear.stationary_cost(model, pd),
                    linear.episode_cost(model, pd, steps, initial)),
-                  ("classical reference", classical, linear.stationary_cost(model, K_classical),
-                   linear.episode_cost(model, K_classical, steps, initial))]
+                  ("classical reference", classical, None if pid else linear.stationary_cost(model, K_classical),
+                   None if pid else linear.episode_cost(model, K_classical, steps, initial))]
     for name, policy, stationary, analytic in candidates:
         log(f"simulating the {name}")
-        rows[name] = {**measure(p, policy, spec), "stationary": stationary, "analytic": analytic}
+        rows[name] = {**measure(p, policy, spec), "analytic": analytic,
+                      **({} if stationary is None else {"stationary": stationary})}
     for d in run_dirs:
         run = load_run(d, actor)
         if run.params.axes != p.axes or run.params.observation_dim != p.observation_dim:
@@ -98,7 +100,10 @@ def _best_pd(p, model, steps, initial) -> np.ndarray:
     for q in linear.axis_params(p):
         m = linear.linearise(q)
         mgl = q.mass * q.gravity * q.length
-        K0 = linear.pd_policy(m, q, 1.5 * mgl, 0.5 * mgl)
+        starts = (linear.pd_policy(m, q, kp * mgl, kd * mgl) for kp, kd in linear.START_GAINS)
+        K0 = next((K for K in starts if np.isfinite(linear.stationary_cost(m, K))), None)
+        if K0 is None:
+            raise ValueError("no starting PD stabilises the linear model")
         free = np.zeros(K0.size, dtype=bool)
         free[:2] = True
         parts.append(linear.best_linear_policy(m, K0, free=free, steps=steps,
