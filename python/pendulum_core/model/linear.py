@@ -521,32 +521,46 @@ def lqg_controller(p: _core.Params) -> Lqg:
 
 # Starting PDs for the search, in units of m g l (kp) and m g l s (kd): the first that stabilises
 # the linear model is used.
-START_GAINS = ((1.5, 0.5), (1.2, 0.3), (2.0, 0.7), (1.1, 0.2), (3.0, 1.0), (1.05, 0.1))
+_START_GAINS = ((1.5, 0.5), (1.2, 0.3), (2.0, 0.7), (1.1, 0.2), (3.0, 1.0), (1.05, 0.1))
 
 
 def best_static_policy(p: _core.Params, steps: int | None = None) -> Optimum:
     """The floor of a memoryless linear controller of p's observation on p's own objective: the
-    best PD first (from the first stabilising start), then every entry of K free from it. The cost
-    is the stationary one, or with `steps` the mean over runs of that many steps from p's reset
-    (episode_cost: what an evaluation of runs that long measures). It needs a torque cost
-    (w_tau > 0): without one, the linear model's best gains grow without bound, as the saturation
-    that would stop them is left out. Two axes: each axis's own floor, their policies side by side
-    (the axes do not interact and their draws are independent, so a gain from one axis's
-    observation to the other's action only adds that axis's noise)."""
+    best PD first (best_pd_policy), then every entry of K free from it. The cost is the stationary
+    one, or with `steps` the mean over runs of that many steps from p's reset (episode_cost: what
+    an evaluation of runs that long measures). It needs a torque cost (w_tau > 0): without one,
+    the linear model's best gains grow without bound, as the saturation that would stop them is
+    left out. Two axes: each axis's own floor, their policies side by side (the axes do not
+    interact and their draws are independent, so a gain from one axis's observation to the other's
+    action only adds that axis's noise)."""
     if not p.w_tau > 0:
         raise ValueError("best_static_policy: w_tau is 0, so the linear floor is unbounded (no saturation here)")
-    if p.axes == 1:
-        return _best_static_axis(p, steps)
-    parts = [_best_static_axis(q, steps) for q in axis_params(p)]
+
+    def axis(q):
+        model, initial = linearise(q), None if steps is None else reset_covariance(q)
+        return best_linear_policy(model, _best_pd_axis(q, steps).K, steps=steps, initial=initial)
+
+    return _side_by_side([axis(q) for q in axis_params(p)])
+
+
+def best_pd_policy(p: _core.Params, steps: int | None = None) -> Optimum:
+    """The best PD on p's delayed observation (each axis's kp and kd free, from the first of
+    _START_GAINS that stabilises it), on the stationary cost or, with `steps`, on runs from p's reset."""
+    return _side_by_side([_best_pd_axis(q, steps) for q in axis_params(p)])
+
+
+def _side_by_side(parts: list[Optimum]) -> Optimum:
+    if len(parts) == 1:
+        return parts[0]
     return Optimum(linalg.block_diag(*(x.K for x in parts)), sum(x.cost for x in parts),
                    max(x.gradient_norm for x in parts))
 
 
-def _best_static_axis(p: _core.Params, steps: int | None) -> Optimum:
+def _best_pd_axis(p: _core.Params, steps: int | None) -> Optimum:
     model = linearise(p)
     initial = None if steps is None else reset_covariance(p)
     mgl = p.mass * p.gravity * p.length
-    for kp, kd in START_GAINS:
+    for kp, kd in _START_GAINS:
         K0 = pd_policy(model, p, kp * mgl, kd * mgl)
         if math.isfinite(stationary_cost(model, K0)):
             break
@@ -554,8 +568,7 @@ def _best_static_axis(p: _core.Params, steps: int | None) -> Optimum:
         raise ValueError("best_static_policy: no starting PD stabilises the linear model")
     pd_only = np.zeros(K0.size, dtype=bool)
     pd_only[:2] = True
-    best_pd = best_linear_policy(model, K0, free=pd_only, steps=steps, initial=initial)
-    return best_linear_policy(model, best_pd.K, steps=steps, initial=initial)
+    return best_linear_policy(model, K0, free=pd_only, steps=steps, initial=initial)
 
 
 @functools.lru_cache(maxsize=64)

@@ -61,7 +61,7 @@ def floors(config: dict, spec: protocol.Protocol, run_dirs=(), actor: str = "bes
     t0 = time.perf_counter()
     best = linear.best_static_policy(p, steps=steps)
     quiet = linear.best_static_policy(p)  # the stationary optimum, for quiet standing
-    pd = _best_pd(p, model, steps, initial)
+    pd = linear.best_pd_policy(p, steps=steps).K
     control = linear.lqg_controller(p)
     log(f"floors solved in {time.perf_counter() - t0:.0f} s")
     classical = reference_controller(config, p)
@@ -92,25 +92,6 @@ def floors(config: dict, spec: protocol.Protocol, run_dirs=(), actor: str = "bes
     for row in rows.values():
         row["stationary_vs_best_static"] = row["stationary"] / quiet.cost if "stationary" in row else None
     return {"floor": best.cost, "stationary_floor": quiet.cost, "steps": steps, "rows": rows}
-
-
-def _best_pd(p, model, steps, initial) -> np.ndarray:
-    """The best PD of each axis on the runs' cost (the PD's entries alone free)."""
-    parts = []
-    for q in linear.axis_params(p):
-        m = linear.linearise(q)
-        mgl = q.mass * q.gravity * q.length
-        starts = (linear.pd_policy(m, q, kp * mgl, kd * mgl) for kp, kd in linear.START_GAINS)
-        K0 = next((K for K in starts if np.isfinite(linear.stationary_cost(m, K))), None)
-        if K0 is None:
-            raise ValueError("no starting PD stabilises the linear model")
-        free = np.zeros(K0.size, dtype=bool)
-        free[:2] = True
-        parts.append(linear.best_linear_policy(m, K0, free=free, steps=steps,
-                                               initial=linear.reset_covariance(q)).K)
-    from scipy import linalg
-
-    return parts[0] if len(parts) == 1 else linalg.block_diag(*parts)
 
 
 def markdown(name: str, result: dict, spec: protocol.Protocol) -> list[str]:
