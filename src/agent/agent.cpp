@@ -100,6 +100,13 @@ Agent::Agent(const Config& config, int obs_dim)
   actor_scale_ = scale;
   critic_scale_ = critic_scale_values;
   backprop_ = hand_derived_applies() ? Backprop::hand_derived : Backprop::autograd;
+  // One action: sgemm's floats throughout, as every one-axis result so far. Two actions: the
+  // faster hand loops for the narrow products (the odd actor's four sign patterns make its
+  // first layer's weight gradient the update's costliest product).
+  for (auto* trace : {&target_actor_trace_, &target_critic_trace_[0], &target_critic_trace_[1], &critic_trace_[0],
+                      &critic_trace_[1], &actor_trace_, &actor_critic_trace_}) {
+    trace->set_exact(action_dim_ == 1);
+  }
   for (const auto& p : critic_params_) critic_grads_.push_back(torch::zeros_like(p).detach());
   for (const auto& p : actor_->parameters()) actor_grads_.push_back(torch::zeros_like(p).detach());
   actor_opt_ = std::make_unique<FusedAdam>(actor_->parameters(), cfg_.actor_lr, cfg_.actor_weight_decay);
@@ -122,14 +129,14 @@ void Agent::draw_perturbations(std::size_t n, pendulum::Rng& rng) {
   for (auto& x : perturb_) x = static_cast<float>(cfg_.smooth_sigma * rng.normal());
 }
 
-// The hand-derived passes cover one action; two (the ML axis) use autograd.
+// The hand-derived passes cover one action and two (the ML axis), without layer or batch norm.
 bool Agent::hand_derived_applies() const {
-  return action_dim_ == 1 && backprop::supported(*actor_) && backprop::supported(*critic1_);
+  return action_dim_ <= 2 && backprop::supported(*actor_) && backprop::supported(*critic1_);
 }
 
 void Agent::set_backprop(Backprop how) {
   if (how == Backprop::hand_derived && !hand_derived_applies()) {
-    throw std::invalid_argument("hand-derived gradients do not cover layer or batch norm, nor two actions");
+    throw std::invalid_argument("hand-derived gradients do not cover layer or batch norm");
   }
   backprop_ = how;
 }

@@ -4,9 +4,12 @@
 
 #include <dlfcn.h>
 
+#include <Eigen/Core>
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <stdexcept>
 
 namespace trainer::backprop {
 namespace {
@@ -98,25 +101,32 @@ inline void activation_backward(float* g, const float* y, std::int64_t rows, std
   }
 }
 
-// The backward step through a layer of one output unit, whose dL/dx = g w is an outer
-// product (one rounded multiply per entry, as sgemm with k = 1 computes it), fused with the
-// activation step of the layer before: dx[i, k] = act'(y[i, k]) (g[i] w[k]); with db, db = the
-// column sums of dx, in row order.
+// The backward step through a layer of one output unit, or of two in traces that need not match
+// sgemm (Trace::set_exact), whose dL/dx = g W is an outer product (with one unit one rounded
+// multiply per entry, as sgemm with k = 1 computes it), fused with the activation step of the
+// layer before:
+// dx[i, k] = act'(y[i, k]) (g W)[i, k]; with db, db = the column sums of dx, in row order.
+// w: W [units, width], row-major.
 template <class Act>
-inline void outer_activation_backward(const float* g, const float* w, const float* y, std::int64_t rows,
-                                      std::int64_t width, float* dx, float* db, Act act) {
+inline void outer_activation_backward(const float* g, const float* w, std::int64_t units, const float* y,
+                                      std::int64_t rows, std::int64_t width, float* dx, float* db, Act act) {
   if (db) std::fill(db, db + width, 0.0f);
+  const float* w1 = w + width;
   for (std::int64_t i = 0; i < rows; ++i) {
-    const float gi = g[i];
     float* dxi = dx + i * width;
     const float* yi = y + i * width;
-    if (db) {
-      for (std::int64_t k = 0; k < width; ++k) {
-        dxi[k] = act.grad(gi * w[k], yi[k]);
-        db[k] += dxi[k];
-      }
+    // The products are stored before the activation's select, so that they are computed for
+    // every entry and the loop vectorises (a product under the select would not be speculated).
+    if (units == 1) {
+      const float gi = g[i];
+      for (std::int64_t k = 0; k < width; ++k) dxi[k] = gi * w[k];
     } else {
-      for (std::int64_t k = 0; k < width; ++k) dxi[k] = act.grad(gi * w[k], yi[k]);
+      const float g0 = g[2 * i], g1 = g[2 * i + 1];
+      for (std::int64_t k = 0; k < width; ++k) dxi[k] = g0 * w[k] + g1 * w1[k];
+    }
+    for (std::int64_t k = 0; k < width; ++k) dxi[k] = act.grad(dxi[k], yi[k]);
+    if (db) {
+      for (std::int64_t k = 0; k < width; ++k) db[k] += dxi[k];
     }
   }
 }
@@ -128,9 +138,9 @@ PENDULUM_CLONES void bias_relu(float* z, const float* b, std::int64_t rows, std:
 PENDULUM_CLONES void relu_backward(float* g, const float* y, std::int64_t rows, std::int64_t width, float* db) {
   activation_backward(g, y, rows, width, db, Relu{});
 }
-PENDULUM_CLONES void outer_relu_backward(const float* g, const float* w, const float* y, std::int64_t rows,
-                                         std::int64_t width, float* dx, float* db) {
-  outer_activation_backward(g, w, y, rows, width, dx, db, Relu{});
+PENDULUM_CLONES void outer_relu_backward(const float* g, const float* w, std::int64_t units, const float* y,
+                                         std::int64_t rows, std::int64_t width, float* dx, float* db) {
+  outer_activation_backward(g, w, units, y, rows, width, dx, db, Relu{});
 }
 
 void bias_activation(Activation a, float* z, const float* b, std::int64_t rows, std::int64_t width) {
@@ -143,10 +153,10 @@ void activation_backward(Activation a, float* g, const float* y, std::int64_t ro
   with_activation(a, [&](auto act) { activation_backward(g, y, rows, width, db, act); });
 }
 
-void outer_activation_backward(Activation a, const float* g, const float* w, const float* y, std::int64_t rows,
-                               std::int64_t width, float* dx, float* db) {
-  if (a == Activation::relu) return outer_relu_backward(g, w, y, rows, width, dx, db);
-  with_activation(a, [&](auto act) { outer_activation_backward(g, w, y, rows, width, dx, db, act); });
+void outer_activation_backward(Activation a, const float* g, const float* w, std::int64_t units, const float* y,
+                               std::int64_t rows, std::int64_t width, float* dx, float* db) {
+  if (a == Activation::relu) return outer_relu_backward(g, w, units, y, rows, width, dx, db);
+  with_activation(a, [&](auto act) { outer_activation_backward(g, w, units, y, rows, width, dx, db, act); });
 }
 
 // A first layer of few inputs (k <= kNarrow) is a poor sgemm shape: it runs at a tenth of the
@@ -195,6 +205,97 @@ void narrow_layer(Activation a, const float* x, const float* wt, const float* b,
                   std::int64_t out, bool mirrored, float* y) {
   if (a == Activation::relu) return narrow_relu(x, wt, b, rows, in, out, mirrored, y);
   with_activation(a, [&](auto act) { narrow_layer(x, wt, b, rows, in, out, mirrored, y, act); });
+}
+
+// Eight floats in one vector register (AVX), read and written at any alignment. The helpers are
+// inlined, so the ABI of a vector return (-Wpsabi, in the default clones) never comes into play.
+using Lanes = float __attribute__((vector_size(32), aligned(4)));
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wpsabi"
+#endif
+[[gnu::always_inline]] inline Lanes load(const float* p) { return *reinterpret_cast<const Lanes*>(p); }
+[[gnu::always_inline]] inline void store(float* p, Lanes v) { *reinterpret_cast<Lanes*>(p) = v; }
+[[gnu::always_inline]] inline float lane_sum(Lanes v) {
+  return ((v[0] + v[1]) + (v[2] + v[3])) + ((v[4] + v[5]) + (v[6] + v[7]));
+}
+
+// c [na, nb] = a^T b over `rows` rows (a [rows, na] of row stride lda, b [rows, nb]), for
+// weight gradients with one narrow side: a first layer of few inputs or an output layer of two
+// units, both sgemm's worst shapes of an update (a few GFLOP/s). Each entry is summed over the
+// rows in order, 32 columns of c at a time in registers. These floats differ from sgemm's, so
+// only traces that need not match it bit for bit use this (Trace::set_exact).
+PENDULUM_FMA_CLONES void rows_outer_sum(const float* a, std::int64_t lda, const float* b, std::int64_t rows,
+                                        std::int64_t na, std::int64_t nb, float* c) {
+  for (std::int64_t l = 0; l < na; ++l) {
+    float* cl = c + l * nb;
+    std::int64_t o = 0;
+    for (; o + 32 <= nb; o += 32) {
+      Lanes s0 = {}, s1 = {}, s2 = {}, s3 = {};
+      for (std::int64_t i = 0; i < rows; ++i) {
+        const float al = a[i * lda + l];
+        const float* bi = b + i * nb + o;
+        s0 += al * load(bi);
+        s1 += al * load(bi + 8);
+        s2 += al * load(bi + 16);
+        s3 += al * load(bi + 24);
+      }
+      store(cl + o, s0), store(cl + o + 8, s1), store(cl + o + 16, s2), store(cl + o + 24, s3);
+    }
+    for (; o < nb; ++o) {
+      float sum = 0.0f;
+      for (std::int64_t i = 0; i < rows; ++i) sum += a[i * lda + l] * b[i * nb + o];
+      cl[o] = sum;
+    }
+  }
+}
+
+// z [rows, 2] = x W^T + b for a layer of two units (W [2, in]), another poor sgemm shape: each
+// dot product in eight lanes. For traces that need not match sgemm (Trace::set_exact).
+PENDULUM_FMA_CLONES void two_unit_affine(const float* x, const float* w, const float* b, std::int64_t rows,
+                                         std::int64_t in, float* z) {
+  const float* w1 = w + in;
+  const std::int64_t body = in - in % 8;
+  for (std::int64_t i = 0; i < rows; ++i) {
+    const float* xi = x + i * in;
+    Lanes s0 = {}, s1 = {};
+    for (std::int64_t k = 0; k < body; k += 8) {
+      const Lanes xk = load(xi + k);
+      s0 += xk * load(w + k);
+      s1 += xk * load(w1 + k);
+    }
+    float t0 = lane_sum(s0), t1 = lane_sum(s1);
+    for (std::int64_t k = body; k < in; ++k) t0 += xi[k] * w[k], t1 += xi[k] * w1[k];
+    z[2 * i] = t0 + b[0];
+    z[2 * i + 1] = t1 + b[1];
+  }
+}
+
+// The two axes' four sign patterns (Trace::input_axis_patterns), over `size` entries each:
+// z_p = (s_AP u + s_ML v) + c, and back from g_p to the AP, ML and unsigned sums of the g_p.
+PENDULUM_CLONES void combine_axis_patterns(const float* u, const float* v, const float* c, std::int64_t size,
+                                           float* z) {
+  const std::int64_t body = size - size % 8;
+  for (int p = 0; p < 4; ++p) {
+    const float s_ap = (p & 1) ? -1.0f : 1.0f, s_ml = (p & 2) ? -1.0f : 1.0f;
+    float* zp = z + p * size;
+    for (std::int64_t r = 0; r < body; r += 8) store(zp + r, (s_ap * load(u + r) + s_ml * load(v + r)) + load(c + r));
+    for (std::int64_t r = body; r < size; ++r) zp[r] = (s_ap * u[r] + s_ml * v[r]) + c[r];
+  }
+}
+PENDULUM_CLONES void split_axis_patterns(const float* g, std::int64_t size, float* g_ap, float* g_ml, float* g_all) {
+  const float *g0 = g, *g1 = g + size, *g2 = g + 2 * size, *g3 = g + 3 * size;
+  const std::int64_t body = size - size % 8;
+  for (std::int64_t r = 0; r < body; r += 8) {
+    const Lanes a = load(g0 + r), b = load(g1 + r), c = load(g2 + r), d = load(g3 + r);
+    store(g_ap + r, (a - b) + (c - d));
+    store(g_ml + r, (a + b) - (c + d));
+    store(g_all + r, (a + b) + (c + d));
+  }
+  for (std::int64_t r = body; r < size; ++r) {
+    g_ap[r] = (g0[r] - g1[r]) + (g2[r] - g3[r]);
+    g_ml[r] = (g0[r] + g1[r]) - (g2[r] + g3[r]);
+    g_all[r] = (g0[r] + g1[r]) + (g2[r] + g3[r]);
+  }
 }
 
 }  // namespace
@@ -265,9 +366,57 @@ bool narrow_by_hand() {
 float* Trace::input(std::int64_t rows, std::int64_t width, bool mirrored) {
   rows_ = rows;
   mirrored_ = mirrored && rows % 2 == 0;
+  axis_block_ = 0;
   if (x_.empty()) x_.resize(1);
   x_[0].resize(static_cast<std::size_t>(rows * width));
   return x_[0].data();
+}
+
+float* Trace::input_axis_patterns(std::int64_t n, std::int64_t width, std::int64_t half) {
+  if (2 * half > width || half < 1) throw std::invalid_argument("Trace: the two axes' blocks do not fit the input");
+  float* x = input(n, width);
+  rows_ = 4 * n;
+  base_rows_ = n;
+  axis_block_ = half;
+  return x;
+}
+
+// The first layer over the four sign patterns: z_p = act(s_AP x_AP W_AP^T + s_ML x_ML W_ML^T +
+// x_rest W_rest^T + b), three products over the n base rows instead of one over 4n.
+void Trace::first_layer_axis_patterns(const MlpNetImpl& net) {
+  const auto& W = net.linears[0]->weight;
+  const std::int64_t out = W.size(0), in = W.size(1), n = base_rows_, h = axis_block_, rest = in - 2 * h;
+  const float* x = x_[0].data();
+  const float* w = W.data_ptr<float>();
+  parts_.assign(static_cast<std::size_t>(3 * n * out), 0.0f);
+  float *u = parts_.data(), *v = u + n * out, *c = v + n * out;
+  matmul(false, true, n, out, h, x, in, w, in, u, out);
+  matmul(false, true, n, out, h, x + h, in, w + h, in, v, out);
+  if (rest > 0) matmul(false, true, n, out, rest, x + 2 * h, in, w + 2 * h, in, c, out);
+  float* z = x_[1].data();
+  combine_axis_patterns(u, v, c, n * out, z);
+  bias_activation(layer_activation(net, 0), z, net.linears[0]->bias.data_ptr<float>(), rows_, out);
+}
+
+// dW of the first layer over the four sign patterns, from g = dL/d(pre-activation) [4n, out]:
+// each block's gradient is one product over the n base rows of the patterns' signed sum of g.
+void Trace::first_layer_axis_patterns_grad(const MlpNetImpl& net, const float* g, float* dw) {
+  const auto& W = net.linears[0]->weight;
+  const std::int64_t out = W.size(0), in = W.size(1), n = base_rows_, h = axis_block_, rest = in - 2 * h;
+  const std::int64_t size = n * out;
+  parts_.resize(static_cast<std::size_t>(3 * size));
+  float *g_ap = parts_.data(), *g_ml = g_ap + size, *g_all = g_ml + size;
+  split_axis_patterns(g, size, g_ap, g_ml, g_all);
+  const float* x = x_[0].data();
+  const struct { const float* g; std::int64_t first, width; } blocks[3] = {{g_ap, 0, h}, {g_ml, h, h}, {g_all, 2 * h, rest}};
+  for (const auto& b : blocks) {
+    if (b.width == 0) continue;
+    wt_.resize(static_cast<std::size_t>(b.width * out));
+    rows_outer_sum(x + b.first, in, b.g, n, b.width, out, wt_.data());  // dW_block^T [width, out]
+    for (std::int64_t o = 0; o < out; ++o) {
+      for (std::int64_t l = 0; l < b.width; ++l) dw[o * in + b.first + l] = wt_[l * out + o];
+    }
+  }
 }
 
 const float* Trace::forward(const MlpNetImpl& net) {
@@ -278,6 +427,10 @@ const float* Trace::forward(const MlpNetImpl& net) {
     const std::int64_t out = W.size(0), in = W.size(1);
     x_[j + 1].resize(static_cast<std::size_t>(rows_ * out));
     const float* bias = net.linears[j]->bias.data_ptr<float>();
+    if (j == 0 && axis_block_ > 0) {
+      first_layer_axis_patterns(net);
+      continue;
+    }
     if (j == 0 && in <= kNarrow && narrow_by_hand()) {
       const float* w = W.data_ptr<float>();
       wt_.resize(static_cast<std::size_t>(in * out));
@@ -286,6 +439,20 @@ const float* Trace::forward(const MlpNetImpl& net) {
       }
       narrow_layer(layer_activation(net, j), x_[0].data(), wt_.data(), bias, rows_, in, out, mirrored_,
                    x_[1].data());
+      continue;
+    }
+    if (!exact_ && out == 2) {
+      float* z = x_[j + 1].data();
+      two_unit_affine(x_[j].data(), W.data_ptr<float>(), bias, rows_, in, z);
+      const Activation a = layer_activation(net, j);
+      if (a == Activation::tanh) {  // Eigen's vectorised tanh, several times faster than tanhf
+        Eigen::Map<Eigen::ArrayXf> zs(z, 2 * rows_);
+        zs = zs.tanh();
+      } else {
+        with_activation(a, [&](auto act) {
+          for (std::int64_t i = 0; i < 2 * rows_; ++i) z[i] = act(z[i]);
+        });
+      }
       continue;
     }
     matmul(false, true, rows_, out, in, x_[j].data(), in, W.data_ptr<float>(), in, x_[j + 1].data(), out);
@@ -307,16 +474,30 @@ void Trace::backward(const MlpNetImpl& net, float* g, torch::Tensor* param_grads
     float* db = param_grads ? param_grads[2 * j + 1].data_ptr<float>() : nullptr;
     if (!activated) activation_backward(layer_activation(net, j), g, x_[j + 1].data(), rows_, out, db);
     activated = false;
-    if (param_grads) {
-      matmul(true, false, out, in, rows_, g, out, x_[j].data(), in, param_grads[2 * j].data_ptr<float>(), in);
+    float* dw = param_grads ? param_grads[2 * j].data_ptr<float>() : nullptr;
+    if (j == 0 && axis_block_ > 0) {
+      if (input_grad) throw std::logic_error("Trace: no input gradient over the axes' sign patterns");
+      if (dw) first_layer_axis_patterns_grad(net, g, dw);
+      break;
+    }
+    if (dw && !exact_ && out <= 2) {
+      rows_outer_sum(g, out, x_[j].data(), rows_, out, in, dw);
+    } else if (dw && !exact_ && in <= kNarrow) {  // dW^T, then transposed
+      wt_.resize(static_cast<std::size_t>(in * out));
+      rows_outer_sum(x_[j].data(), in, g, rows_, in, out, wt_.data());
+      for (std::int64_t o = 0; o < out; ++o) {
+        for (std::int64_t l = 0; l < in; ++l) dw[o * in + l] = wt_[l * out + o];
+      }
+    } else if (dw) {
+      matmul(true, false, out, in, rows_, g, out, x_[j].data(), in, dw, in);
     }
     if (j == 0 && !input_grad) break;
     float* dx = j == 0 ? input_grad : next;
-    if (out == 1 && j > 0) {
-      // dL/dx = g w, and layer j - 1's activation step with it, in one pass.
+    if ((out == 1 || (out == 2 && !exact_)) && j > 0) {
+      // dL/dx = g W, and layer j - 1's activation step with it, in one pass.
       float* db_prev = param_grads ? param_grads[2 * j - 1].data_ptr<float>() : nullptr;
-      outer_activation_backward(layer_activation(net, j - 1), g, W.data_ptr<float>(), x_[j].data(), rows_, in, dx,
-                                db_prev);
+      outer_activation_backward(layer_activation(net, j - 1), g, W.data_ptr<float>(), out, x_[j].data(), rows_, in,
+                                dx, db_prev);
       activated = true;
     } else {
       matmul(false, false, rows_, in, out, g, out, W.data_ptr<float>(), in, dx, in);

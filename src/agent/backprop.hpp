@@ -41,9 +41,19 @@ class Trace {
   // mirrored: the caller fills rows [x; -x] (an odd network's two halves), which lets the
   // first layer compute one product for both.
   float* input(std::int64_t rows, std::int64_t width, bool mirrored = false);
+  // The odd actor of two axes: fill n base rows [n, width]; the network runs on 4n rows, rows
+  // [p n, (p + 1) n) the base rows with the AP block (columns [0, half)) negated where p & 1 and
+  // the ML block ([half, 2 half)) where p & 2. The first layer is then computed per block over
+  // the n base rows, in its forward and weight-gradient passes (no input gradient).
+  float* input_axis_patterns(std::int64_t n, std::int64_t width, std::int64_t half);
   // Runs the net on the input; returns its output [rows, out].
   const float* forward(const MlpNetImpl& net);
   const float* output() const { return x_.back().data(); }
+  // exact (the default): every product as libtorch's sgemm computes it, so that results stay
+  // bit for bit those of earlier builds (the thesis's golden log). Off: the narrow products
+  // (a first layer's weight gradient, an output layer of two units) by hand loops, several
+  // times faster, rounded otherwise.
+  void set_exact(bool exact) { exact_ = exact; }
 
   // grad_output [rows, out] = dL/d(output), used as workspace. When param_grads is given,
   // writes dL/dW_j and dL/db_j into param_grads[2j] and [2j + 1] (contiguous float tensors in
@@ -52,10 +62,15 @@ class Trace {
   void backward(const MlpNetImpl& net, float* grad_output, torch::Tensor* param_grads, float* input_grad);
 
  private:
+  void first_layer_axis_patterns(const MlpNetImpl& net);
+  void first_layer_axis_patterns_grad(const MlpNetImpl& net, const float* g, float* dw);
+
   std::int64_t rows_ = 0;
   bool mirrored_ = false;
+  std::int64_t base_rows_ = 0, axis_block_ = 0;  // input_axis_patterns: n, and the axes' block width
+  bool exact_ = true;
   std::vector<std::vector<float>> x_;  // x_[j]: input of layer j; x_.back(): the output
-  std::vector<float> grad_a_, grad_b_, wt_;
+  std::vector<float> grad_a_, grad_b_, wt_, parts_;
 };
 
 }  // namespace trainer::backprop

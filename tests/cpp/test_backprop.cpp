@@ -10,9 +10,9 @@ using namespace trainer;
 
 namespace {
 
-pendulum::TransitionBatch random_batch(std::size_t n, int obs_dim, std::uint64_t seed) {
+pendulum::TransitionBatch random_batch(std::size_t n, int obs_dim, std::uint64_t seed, int action_dim = 1) {
   pendulum::Rng rng(seed);
-  return pendulum_test::random_batch(n, obs_dim, rng);
+  return pendulum_test::random_batch(n, obs_dim, rng, action_dim);
 }
 
 // Networks away from their near-zero initial output layer, so every term matters.
@@ -40,7 +40,7 @@ void check_gradients(Config c) {
   REQUIRE(agent.backprop() == Backprop::hand_derived);
   REQUIRE(agent.actor_obs_dim() == obs_dim);
   randomise(agent);
-  const auto batch = random_batch(256, agent.replay_obs_dim(), 5);
+  const auto batch = random_batch(256, agent.replay_obs_dim(), 5, agent.action_dim());
 
   pendulum::Rng rng_hand(9), rng_auto(9);
   std::vector<double> td_hand, td_auto;
@@ -125,30 +125,61 @@ TEST_CASE("hand-derived gradients match autograd: elu and leaky relu", "[backpro
   }
 }
 
+TEST_CASE("hand-derived gradients match autograd: two axes (two actions, odd per axis)", "[backprop]") {
+  Config c;  // the odd actor over the four sign patterns of the AP and ML blocks, both CAPS terms
+  c.env.ml_axis = true;
+  REQUIRE(Agent(c, c.env.observation_dim()).action_dim() == 2);
+  REQUIRE(Agent(c, c.env.observation_dim()).actor()->odd_axes == 2);
+  check_gradients(c);
+  c.agent.algorithm = "td3";  // the target-smoothing noise per action, the smaller of two critics
+  c.env.sensory_delay = 0.05;
+  c.env.observe_efference = true;
+  check_gradients(c);
+  c.agent.odd_actor = false;  // a plain actor of two outputs
+  c.agent.smooth_temporal = 0.0;
+  check_gradients(c);
+}
+
+TEST_CASE("hand-derived gradients match autograd: two axes with a context (unmirrored context inputs)", "[backprop]") {
+  Config c;
+  c.env.ml_axis = true;
+  c.context.fields = {"stiffness"};
+  c.context.low = {4.0};
+  c.context.high = {12.0};
+  REQUIRE(Agent(c, c.env.observation_dim() + 1).actor()->mirror_dim == c.env.observation_dim());
+  check_gradients(c);
+}
+
 TEST_CASE("hand-derived and autograd updates train the same networks", "[backprop]") {
   torch::set_num_threads(1);
-  Config c;
-  c.agent.algorithm = "td3";
-  c.agent.grad_clip = 0.5;  // small enough to act
-  c.agent.actor_weight_decay = 1e-3;
-  auto run = [&](Backprop how) {
-    torch::manual_seed(3);
-    Agent agent(c, 2);
-    agent.set_backprop(how);
-    pendulum::Rng rng(4);
-    for (int k = 0; k < 20; ++k) agent.update(random_batch(128, 2, 100 + k), rng, nullptr);
-    return agent.export_actor();
-  };
-  const auto hand = run(Backprop::hand_derived), reference = run(Backprop::autograd);
-  double worst = 0.0;
-  for (double theta : {-0.05, -0.01, 0.0, 0.02, 0.08}) {
-    for (double omega : {-0.2, 0.0, 0.1}) {
-      const double x[2] = {theta, omega};
-      worst = std::max(worst, std::abs(hand.forward_scalar(x) - reference.forward_scalar(x)));
+  for (bool two_axes : {false, true}) {
+    Config c;
+    c.agent.algorithm = "td3";
+    c.agent.grad_clip = 0.5;  // small enough to act
+    c.agent.actor_weight_decay = 1e-3;
+    c.env.ml_axis = two_axes;
+    const int obs_dim = c.env.observation_dim(), actions = c.env.action_dim();
+    auto run = [&](Backprop how) {
+      torch::manual_seed(3);
+      Agent agent(c, obs_dim);
+      agent.set_backprop(how);
+      pendulum::Rng rng(4);
+      for (int k = 0; k < 20; ++k) agent.update(random_batch(128, obs_dim, 100 + k, actions), rng, nullptr);
+      return agent.export_actor();
+    };
+    const auto hand = run(Backprop::hand_derived), reference = run(Backprop::autograd);
+    double worst = 0.0;
+    pendulum::Rng probe(8);
+    for (int trial = 0; trial < 20; ++trial) {
+      std::vector<double> x(obs_dim), a_hand(actions), a_ref(actions);
+      for (auto& v : x) v = 0.05 * probe.normal();
+      hand.forward(x.data(), a_hand.data());
+      reference.forward(x.data(), a_ref.data());
+      for (int k = 0; k < actions; ++k) worst = std::max(worst, std::abs(a_hand[k] - a_ref[k]));
     }
+    INFO("actions " << actions << ": worst |pi_hand - pi_autograd| after 20 updates = " << worst);
+    CHECK(worst < 1e-5);
   }
-  INFO("worst |pi_hand - pi_autograd| after 20 updates = " << worst);
-  CHECK(worst < 1e-5);
   Config with_norm;
   with_norm.agent.normalization = "layer";
   torch::manual_seed(3);

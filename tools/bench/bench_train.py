@@ -5,8 +5,8 @@ env step, learning_starts 1000), the same environment through the Python binding
 side by side in one run. Needs the sb3 extra: pip install -e '.[sb3]'.
 
 With --two-axes (no SB3 needed): the trainer on the one-axis model against the two-axis one
-(env.ml_axis, two actions, the autograd path), side by side, for SB3's
-settings and for the default agent.
+(env.ml_axis, two actions), side by side, for SB3's settings, the trainer's default agent, and
+the shipped default configs (configs/default.json against the two-axis default_2d.json).
 
 Usage: python tools/bench_train.py [--steps 6000] [--train build/train] [--json out.json] [--two-axes]"""
 
@@ -19,6 +19,7 @@ import platform
 import tempfile
 import time
 
+from pendulum_core import paths
 from pendulum_core.experiments import trainer
 LEARNING_STARTS = 1000
 
@@ -46,7 +47,12 @@ def bench_ours(train: pathlib.Path, steps: int, agent: dict, tmp: pathlib.Path, 
         "output": {"progress": False},
     }
     run_dir = tmp / name
-    trainer.train(cfg, run_dir, train=train, overwrite=True)
+    trainer.train(cfg, run_dir, train=train, overwrite=True, floor=False)
+    return updated_rate(run_dir)
+
+
+def updated_rate(run_dir: pathlib.Path) -> float:
+    """Updated env steps per second from the trainer's timing.jsonl, after the random phase."""
     timing = [json.loads(line) for line in (run_dir / "timing.jsonl").read_text().splitlines()]
     first = next(t for t in timing if t["step"] == LEARNING_STARTS)
     return (timing[-1]["step"] - first["step"]) / (timing[-1]["wall_s"] - first["wall_s"])
@@ -97,15 +103,16 @@ def main() -> None:
     args = ap.parse_args()
     if args.two_axes:
         return two_axes(args)
+    train = pathlib.Path(args.train) if args.train else None
     with tempfile.TemporaryDirectory() as tmp:
         tmp = pathlib.Path(tmp)
         sb3, gflops = bench_sb3(args.steps)
         # SB3's DDPG as it is: plain actor, no smoothing terms, one-step returns, constant rates.
-        plain = bench_ours(pathlib.Path(args.train), args.steps,
+        plain = bench_ours(train, args.steps,
                            {"algorithm": "ddpg", "odd_actor": False, "smooth_temporal": 0.0, "smooth_spatial": 0.0,
                             "n_step": 1, "lr_schedule": "constant", "exploration": "gaussian",
                             "exploration_sigma": 0.1}, tmp, "plain")
-        default = bench_ours(pathlib.Path(args.train), args.steps, {}, tmp, "default")
+        default = bench_ours(train, args.steps, {}, tmp, "default")
     ceiling = gflops * 1e9 / flops_per_update()
     rows = {
         "sb3_ddpg": sb3,
@@ -122,19 +129,33 @@ def main() -> None:
         pathlib.Path(args.json).write_text(json.dumps({**rows, "gflops": gflops, "ceiling": ceiling}, indent=2))
 
 
+def bench_config(train: pathlib.Path, steps: int, config: pathlib.Path, tmp: pathlib.Path, name: str) -> float:
+    """A shipped config as it is (its recipe and preset), for `steps` steps of which the first
+    LEARNING_STARTS are random, on one thread."""
+    overrides = {"train.total_steps": steps, "train.learning_starts": LEARNING_STARTS,
+                 "train.eval_every": LEARNING_STARTS, "train.eval_episodes": 1, "train.checkpoint_every": 0,
+                 "train.threads": 1}
+    run_dir = tmp / name
+    trainer.train(config, run_dir, overrides=overrides, train=train, overwrite=True, floor=False)
+    return updated_rate(run_dir)
+
+
 def two_axes(args) -> None:
     plain = {"algorithm": "ddpg", "odd_actor": False, "smooth_temporal": 0.0, "smooth_spatial": 0.0, "n_step": 1,
              "lr_schedule": "constant", "exploration": "gaussian", "exploration_sigma": 0.1}
     rows = {}
+    train = pathlib.Path(args.train) if args.train else None
     with tempfile.TemporaryDirectory() as tmp:
         tmp = pathlib.Path(tmp)
         for name, agent in (("sb3_settings", plain), ("default_agent", {})):
             for axes, env in (("1-D", {}), ("2-D", {"ml_axis": True})):
-                rows[f"{name} {axes}"] = bench_ours(pathlib.Path(args.train), args.steps, agent, tmp,
-                                                    f"{name}_{axes}", env)
+                rows[f"{name} {axes}"] = bench_ours(train, args.steps, agent, tmp, f"{name}_{axes}", env)
+        for axes, config in (("1-D", paths.CONFIGS / "default.json"),
+                             ("2-D", paths.study_config("two_axes", "default_2d.json"))):
+            rows[f"default_config {axes}"] = bench_config(train, args.steps, config, tmp, f"config_{axes}")
     print(f"machine: {platform.machine()}, 1 thread; {args.steps - LEARNING_STARTS} updated steps per case")
     print(f"{'case':20s} {'1-D steps/s':>12s} {'2-D steps/s':>12s} {'2-D / 1-D':>10s}")
-    for name in ("sb3_settings", "default_agent"):
+    for name in ("sb3_settings", "default_agent", "default_config"):
         one, two = rows[f"{name} 1-D"], rows[f"{name} 2-D"]
         print(f"{name:20s} {one:12.0f} {two:12.0f} {two / one:10.2f}")
     if args.json:

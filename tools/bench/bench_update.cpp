@@ -1,5 +1,6 @@
 // Microbenchmark of one agent update on a random mini-batch (default agent and plain DDPG):
 // build/bench_update [updates]. Times the update and the matrix products of its shapes.
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -21,21 +22,25 @@ void bench_agent(const char* name, const Config& c, int updates) {
   Agent agent(c, c.env.observation_dim());
   pendulum::Rng rng(1);
   std::vector<pendulum::TransitionBatch> batches;
-  for (int i = 0; i < 8; ++i) batches.push_back(pendulum_test::random_batch(c.agent.batch_size, agent.replay_obs_dim(), rng));
+  for (int i = 0; i < 8; ++i) batches.push_back(pendulum_test::random_batch(c.agent.batch_size, agent.replay_obs_dim(), rng, agent.action_dim()));
   for (int i = 0; i < 200; ++i) agent.update(batches[i % 8], rng, nullptr);
-  auto t0 = Clock::now();
-  for (int i = 0; i < updates; ++i) agent.update(batches[i % 8], rng, nullptr);
-  const double upd = seconds(t0) / updates;
-  t0 = Clock::now();
-  for (int i = 0; i < updates; ++i) agent.critic_gradients(batches[i % 8], rng, Backprop::hand_derived, nullptr);
-  const double crit = seconds(t0) / updates;
-  t0 = Clock::now();
-  for (int i = 0; i < updates; ++i) agent.actor_gradients(batches[i % 8], rng, Backprop::hand_derived);
-  const double act = seconds(t0) / updates;
-  t0 = Clock::now();
-  for (int i = 0; i < updates; ++i) (void)agent.export_actor();
-  const double exp = seconds(t0) / updates;
-  std::printf("%-8s update %7.1f us (%6.0f /s)  critic grads %6.1f us  actor grads %6.1f us  export %5.1f us\n", name,
+  // Each figure is the fastest of ten blocks: on a shared VM the slower blocks time the neighbours.
+  auto fastest = [&](auto&& body) {
+    const int per_block = std::max(1, updates / 10);
+    double best = 1e300;
+    for (int block = 0; block < 10; ++block) {
+      const auto t0 = Clock::now();
+      for (int i = 0; i < per_block; ++i) body(i);
+      best = std::min(best, seconds(t0) / per_block);
+    }
+    return best;
+  };
+  const double upd = fastest([&](int i) { agent.update(batches[i % 8], rng, nullptr); });
+  const double crit =
+      fastest([&](int i) { agent.critic_gradients(batches[i % 8], rng, Backprop::hand_derived, nullptr); });
+  const double act = fastest([&](int i) { agent.actor_gradients(batches[i % 8], rng, Backprop::hand_derived); });
+  const double exp = fastest([&](int) { (void)agent.export_actor(); });
+  std::printf("%-11s update %7.1f us (%6.0f /s)  critic grads %6.1f us  actor grads %6.1f us  export %5.1f us\n", name,
               1e6 * upd, 1.0 / upd, 1e6 * crit, 1e6 * act, 1e6 * exp);
 }
 
@@ -63,6 +68,9 @@ int main(int argc, char** argv) {
   plain.agent.smooth_spatial = 0.0;
   plain.agent.n_step = 1;
   bench_agent("plain", plain, updates);
+  Config two_axes = def;  // the ML axis: two actions, the odd actor over four sign patterns
+  two_axes.env.ml_axis = true;
+  bench_agent("default 2-D", two_axes, updates);
   for (std::int64_t rows : {256, 512, 1536}) {
     bench_mm(false, true, rows, 64, 64, 2000);  // forward, hidden layer
     bench_mm(false, true, rows, 64, 2, 2000);   // forward, first layer
@@ -72,5 +80,11 @@ int main(int argc, char** argv) {
     bench_mm(false, false, rows, 64, 1, 2000);  // dx, last layer
     bench_mm(true, false, 1, 64, rows, 2000);   // dW, last layer
     bench_mm(true, false, 64, 2, rows, 2000);   // dW, first layer
+  }
+  for (std::int64_t rows : {1024, 3072}) {  // two axes: the odd actor's four sign patterns
+    bench_mm(false, true, rows, 2, 64, 2000);   // forward, last layer of two actions
+    bench_mm(true, false, 2, 64, rows, 2000);   // dW, last layer
+    bench_mm(true, false, 64, 4, rows, 2000);   // dW, first layer
+    bench_mm(false, false, rows, 64, 2, 2000);  // dx, last layer
   }
 }
