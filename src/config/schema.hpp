@@ -67,6 +67,7 @@ struct AgentConfig {
 struct TrainConfig {
   std::int64_t total_steps = 30000;
   std::int64_t learning_starts = 1000;
+  std::string random_phase = "uniform";
   int train_freq = 1;
   int gradient_steps = 1;
   std::int64_t eval_every = 2500;
@@ -233,7 +234,11 @@ template <class F>
 void for_each_train_field(F&& f) {
   using namespace rule;
   f("total_steps", &TrainConfig::total_steps, "environment steps, steps", Rule{Range{1, 1e10}});
-  f("learning_starts", &TrainConfig::learning_starts, "uniform random actions before learning, steps", steps);
+  f("learning_starts", &TrainConfig::learning_starts, "steps of the random phase before learning, steps", steps);
+  // uniform: actions uniform in [-1, 1]. policy_noise: the initial actor's actions (near 0) plus
+  // the exploration noise, for objectives whose cost on the command's change (env.w_rate)
+  // uniform actions would swamp.
+  f("random_phase", &TrainConfig::random_phase, "the random phase's actions", Rule{"uniform", "policy_noise"});
   f("train_freq", &TrainConfig::train_freq, "env steps between update rounds, steps", Rule{Range{1, 1e6}});
   f("gradient_steps", &TrainConfig::gradient_steps, "updates per round, updates", Rule{Range{0, 1000}});
   f("eval_every", &TrainConfig::eval_every, "env steps between evaluations, steps", Rule{Range{1, 1e10}});

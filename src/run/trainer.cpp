@@ -144,7 +144,7 @@ class Trainer {
     const auto& t = cfg_.train;
     double action[pendulum::Model::kMaxActionDim];
     const int m = env_.model().action_dim();
-    if (step_ < t.learning_starts) {
+    if (step_ < t.learning_starts && t.random_phase == "uniform") {
       for (int j = 0; j < m; ++j) action[j] = explore_rng_.uniform(-1.0, 1.0);
     } else {
       if (m == 1) {

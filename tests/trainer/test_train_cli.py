@@ -371,3 +371,25 @@ def test_the_package_command_gives_each_evaluation_against_the_floor_and_resumes
     plain = via("--config", write_config(tmp_path / "plain.json"), "--run-dir", tmp_path / "plain")
     assert plain.returncode == 0 and "cost floor:" not in plain.stderr
     assert "cost_vs_floor" not in (tmp_path / "plain" / "log.jsonl").read_text()
+
+
+def test_the_random_phase_can_act_with_the_initial_policy_and_its_noise(train_exe, tmp_path):
+    """train.random_phase: uniform actions change the command by 0.82 on average (E (u - u')^2 =
+    2/3 in action units), which a cost on the change (env.w_rate) turns into a loss of
+    w_rate * 2/3 a step; the initial actor plus OU noise changes it by sigma sqrt(dt) a step."""
+    w_rate = 100.0
+    per_step = {}
+    for phase in ("uniform", "policy_noise"):
+        cfg = write_config(tmp_path / f"{phase}.json", {
+            "env": {"w_rate": w_rate},
+            "agent": {"exploration": "ou", "exploration_sigma": 0.01},
+            "train": {"total_steps": 1100, "learning_starts": 1000, "eval_every": 1100, "eval_episodes": 1,
+                      "random_phase": phase}})
+        result = run(train_exe, "--config", cfg, "--run-dir", tmp_path / phase)
+        assert result.returncode == 0, result.stderr
+        episodes = [r for r in records(tmp_path / phase) if r["type"] == "episode" and r["step"] <= 1000]
+        assert episodes
+        per_step[phase] = sum(r["return"] for r in episodes) / sum(r["length"] for r in episodes)
+    assert per_step["uniform"] == pytest.approx(-w_rate * 2 / 3, rel=0.15)
+    assert -0.01 * w_rate < per_step["policy_noise"] < 0
+    assert json.loads(run(train_exe, "--dump-config").stdout)["train"]["random_phase"] == "uniform"
