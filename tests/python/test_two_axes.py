@@ -204,7 +204,8 @@ def test_statokinesigram_is_a_figure_of_two_panels():
 
 def test_the_one_axis_default_is_the_two_axis_young_adults_ap_axis():
     """young_adult (configs/default.json) takes young_adult_2d's AP axis, which was fitted with the
-    population table: every AP parameter, the AP gains and their intervals are the same."""
+    population table: every AP parameter, the AP gains and the fitted AP values' intervals are the
+    same."""
     from pendulum_core.model.params import preset_path
 
     one, two = (json.loads(preset_path(name).read_text()) for name in ("young_adult", "young_adult_2d"))
@@ -212,5 +213,7 @@ def test_the_one_axis_default_is_the_two_axis_young_adults_ap_axis():
     ap_fields = [n for n in pc.param_names() if not n.startswith("ml_") and n != "ml_axis"]
     assert {n: getattr(p1, n) for n in ap_fields} == {n: getattr(p2, n) for n in ap_fields}
     assert (one["controller"]["kp"], one["controller"]["kd"]) == (two["controller"]["kp"], two["controller"]["kd"])
-    for name in ("slow_disturbance", "kp", "kd"):
-        assert one["intervals"][name] == two["intervals"][name]
+    fitted_ap = [n for n in two["intervals"] if not n.startswith("ml_") and not n.endswith("_ml")]
+    assert set(fitted_ap) >= {"noise_amplitude", "sensory_delay", "slow_disturbance", "slow_time_constant", "kp", "kd"}
+    for name in fitted_ap:
+        assert one["intervals"][name] == two["intervals"][name], name

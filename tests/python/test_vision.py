@@ -59,6 +59,8 @@ VISION_FIELDS = ("sensory_noise_theta", "sensory_noise_omega", "sensory_noise_ti
 
 def test_the_eyes_presets_are_the_young_adult_model_with_a_visual_channel():
     """Only vision was fitted: every other parameter, and the controller, is young_adult's."""
+    from pendulum_core.model.params import preset_controller
+
     young = pc.params_to_dict(pc.make_params(preset="young_adult"))
     for name in ("young_adult_eyes_open", "young_adult_eyes_closed"):
         eyes = pc.params_to_dict(pc.make_params(preset=name))
@@ -66,7 +68,8 @@ def test_the_eyes_presets_are_the_young_adult_model_with_a_visual_channel():
                {k: v for k, v in young.items() if k not in VISION_FIELDS}, name
         assert eyes["visual_noise_theta"] > 0 and eyes["visual_noise_omega"] > 0
         cfg = load_config(study_config("vision", f"{name.removeprefix('young_adult_')}.json"))
-        assert (cfg["train"]["reference_kp"], cfg["train"]["reference_kd"]) == (1.05, 0.3233)
+        fitted = preset_controller("young_adult")
+        assert (cfg["train"]["reference_kp"], cfg["train"]["reference_kd"]) == (fitted["kp"], fitted["kd"])
 
 
 def test_the_presets_romberg_quotients_against_the_nine_subjects(shared_data):

@@ -596,6 +596,40 @@ def _condition_label(t: dist.Target, targets: list[dist.Target]) -> str:
     return t.name.replace(" ", "_").replace(",", "")
 
 
+@dataclass(frozen=True)
+class JointConditions:
+    """A fit's targets in their conditions, as Problem holds them."""
+
+    population: PopulationTarget | None  # the population group in the first target's condition
+    ml_target: dist.SwayProfile | None  # the first target's ML COP (a two-axis model)
+    also: tuple[Condition, ...]  # each further target, then each population group of another vision
+    quotients: dict[str, float]  # eyes open then closed of the same subjects: their median Romberg quotients
+
+
+def joint_conditions(target: dist.Target, targets: list[dist.Target], populations: list[PopulationTarget], *,
+                     two_axis: bool, data_dir, romberg_weight: float = 1.0) -> JointConditions:
+    """`target` (the first of `targets`, or a population's stand-in without recordings) and the rest,
+    each in its own condition (the eyes closed for an eyes-closed one); the population groups go
+    with the recorded target of their vision, or stand as conditions of their own."""
+    labels = [_condition_label(t, targets) for t in targets]
+    if len(set(labels)) < len(labels):
+        raise ValueError(f"--target {[t.name for t in targets]}: the same target twice")
+    by_vision = {p.vision: p for p in populations}
+    main_population = by_vision.pop(target.vision, None)
+    ml = (lambda t: t.ml_profile) if two_axis else (lambda t: None)  # a two-axis model fits both COPs
+    also = tuple(Condition(label, {"eyes_closed": t.vision == "Closed"}, t.profile, by_vision.pop(t.vision, None),
+                           ml(t)) for label, t in zip(labels[1:], targets[1:]))
+    also += tuple(Condition(f"population-{p.vision.lower()}", {"eyes_closed": p.vision == "Closed"}, None, p)
+                  for p in by_vision.values())
+    quotients = {}
+    if (len(targets) == 2 and [t.vision for t in targets] == ["Open", "Closed"] and romberg_weight > 0 and
+            set(targets[0].subjects) == set(targets[1].subjects)):
+        from ..analysis.romberg import subject_romberg
+
+        quotients = subject_romberg(data_dir, subjects=targets[0].subjects).median
+    return JointConditions(main_population, ml(target) if targets else None, also, quotients)
+
+
 def write_outputs(out: pathlib.Path, problem: Problem, target: dist.Target, result: FitResult, meta: dict,
                   trials=(), also: tuple[dist.Target, ...] | list = ()) -> dict:
     """Writes best_config.json, history.csv, fit.json and the report; returns fit.json's content."""
@@ -839,30 +873,16 @@ def main(argv: list[str] | None = None) -> int:
         target = targets[0] if targets else dist.Target(populations[0].name, None, (), populations[0].subjects,
                                                         populations[0].vision, populations[0].height_m,
                                                         populations[0].mass_kg)
-        labels = [_condition_label(t, targets) for t in targets]
-        if len(set(labels)) < len(labels):
-            raise ValueError(f"--target {args.target}: the same target twice")
+        if two_axis and any(t.ml_profile is None for t in targets):
+            raise ValueError(f"{next(t.name for t in targets if t.ml_profile is None)}: no ML COP to fit a two-axis "
+                             f"model to (the ML column is constant); use a one-axis base")
+        conditions = joint_conditions(target, targets, populations, two_axis=two_axis, data_dir=args.data,
+                                      romberg_weight=args.romberg_weight)
         # Each target is fitted in its own condition: the model's eyes are closed for an eyes-closed one.
         base.setdefault("env", {})["eyes_closed"] = target.vision == "Closed"
         own_body = (args.body or ("base" if context_run is not None else "target")) == "target"
         # The body of a fit with the population table is its group's: the larger sample.
         record = apply_body(base, populations[0] if populations else target) if own_body else {"source": "base config"}
-        by_vision = {p.vision: p for p in populations}
-        main_population = by_vision.pop(target.vision, None)
-        ml = (lambda t: t.ml_profile) if two_axis else (lambda t: None)  # a two-axis model fits both COPs
-        if two_axis and any(t.ml_profile is None for t in targets):
-            raise ValueError(f"{next(t.name for t in targets if t.ml_profile is None)}: no ML COP to fit a two-axis "
-                             f"model to (the ML column is constant); use a one-axis base")
-        also = tuple(Condition(label, {"eyes_closed": t.vision == "Closed"}, t.profile, by_vision.pop(t.vision, None),
-                               ml(t)) for label, t in zip(labels[1:], targets[1:]))
-        also += tuple(Condition(f"population-{p.vision.lower()}", {"eyes_closed": p.vision == "Closed"}, None, p)
-                      for p in by_vision.values())
-        quotients = {}
-        if (len(targets) == 2 and [t.vision for t in targets] == ["Open", "Closed"] and args.romberg_weight > 0 and
-                set(targets[0].subjects) == set(targets[1].subjects)):
-            from ..analysis.romberg import subject_romberg
-            romberg = subject_romberg(args.data, subjects=targets[0].subjects)
-            quotients = romberg.median
         if args.runs < 1:
             raise ValueError(f"--runs must be >= 1, got {args.runs}")
         try:
@@ -879,9 +899,10 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     problem = Problem(args.controller, base, free, target.profile if targets else None, seeds=tuple(range(1, args.runs + 1)),
                       seconds=args.seconds, train_exe=train_exe,
-                      work_dir=str((out / "candidates").resolve()), train_seeds=train_seeds, also=also,
-                      quotients=quotients, quotient_weight=args.romberg_weight,
-                      population=main_population, population_weight=args.population_weight, ml_target=ml(target),
+                      work_dir=str((out / "candidates").resolve()), train_seeds=train_seeds,
+                      also=conditions.also, quotients=conditions.quotients, quotient_weight=args.romberg_weight,
+                      population=conditions.population, population_weight=args.population_weight,
+                      ml_target=conditions.ml_target,
                       context_policy=str(context_run.path.resolve()) if context_run else "")
     max_evals = args.max_evals or (1500 if args.controller in ("classical", "lqg") or context_run else 48)
     log = lambda msg: print(f"[fit] {msg}", file=sys.stderr, flush=True)  # noqa: E731

@@ -42,15 +42,36 @@ class Measured:
     population: dict[str, float] | None = None
 
 
-def target_of(problem: fit.Problem) -> Measured:
-    """The problem's own target in the target's condition."""
-    return Measured(problem.target, problem.ml_target,
-                    None if problem.population is None else dict(problem.population.values))
+@dataclass(frozen=True)
+class Joint:
+    """All that a fit's distance compares, of a model or of a target: each condition's Measured
+    ("" the fit's own condition, then each of Problem.also by name), and for a joint fit of eyes
+    open and closed the Romberg quotients (a target's: the median of its subjects'; a model's:
+    the ratio of its two conditions' measures)."""
+
+    conditions: dict[str, Measured]
+    quotients: dict[str, float] = dataclasses.field(default_factory=dict)
+
+    @classmethod
+    def of(cls, measured: Measured) -> "Joint":
+        """A fit of one condition."""
+        return cls({"": measured})
+
+
+def target_of(problem: fit.Problem) -> Joint:
+    """The problem's own targets, each in its condition."""
+    def measured(target, ml_target, population):
+        return Measured(target, ml_target, None if population is None else dict(population.values))
+
+    conditions = {"": measured(problem.target, problem.ml_target, problem.population)}
+    for c in problem.also:
+        conditions[c.name] = measured(c.target, c.ml_target, c.population)
+    return Joint(conditions, dict(problem.quotients))
 
 
 def joint_distance(model: Measured, target: Measured, weights: dist.Weights = dist.Weights(),
                    population_weight: float = fit.POPULATION_WEIGHT) -> float:
-    """The fit's distance of the target's condition: AP, ML and population terms, those the target has."""
+    """The fit's distance of one condition: AP, ML and population terms, those the target has."""
     total = 0.0
     if target.ap is not None:
         total += dist.distance(model.ap, target.ap, weights).total
@@ -59,6 +80,54 @@ def joint_distance(model: Measured, target: Measured, weights: dist.Weights = di
     if target.population is not None:
         total += sum(population_weight * math.log(model.population[m] / v) ** 2 for m, v in target.population.items())
     return total
+
+
+def problem_distance(model: Joint, target: Joint, weights: dist.Weights = dist.Weights(),
+                     population_weight: float = fit.POPULATION_WEIGHT, quotient_weight: float = 1.0) -> float:
+    """The fit's whole distance (fit.Problem.evaluate's): every condition's, plus
+    w ln(model quotient / target quotient)^2 per quotient the target has."""
+    total = sum(joint_distance(model.conditions[name], t, weights, population_weight)
+                for name, t in target.conditions.items())
+    return total + sum(quotient_weight * math.log(model.quotients[m] / q) ** 2 for m, q in target.quotients.items())
+
+
+def distance_of(problem: fit.Problem, model: Joint) -> float:
+    """A model's distance to the problem's own targets, weighted as the problem weights them."""
+    return problem_distance(model, target_of(problem), problem.weights, problem.population_weight,
+                            problem.quotient_weight)
+
+
+def _condition_model(config: dict, seconds: float, target: Measured) -> Measured | None:
+    """A classical config measured on the held-out seeds (median over runs; the ML profile and the
+    population measures where `target` has them), or None if a run fell."""
+    params = params_from_dict(config["env"])
+    runs = protocol.simulate_analysed(params, reference_controller(config, params), protocol.HELD_OUT.seeds, seconds)
+    if any(r.terminated for r in runs):
+        return None
+    ml = protocol.median_profile(runs, axis="ml") if target.ml is not None else None
+    population = None
+    if target.population is not None:
+        per_run = [protocol.two_axis_measures(r) for r in runs]
+        population = {m: float(np.median([r[m] for r in per_run])) for m in target.population}
+    return Measured(protocol.median_profile(runs), ml, population)
+
+
+def held_out_model(problem: fit.Problem, config: dict) -> Joint | None:
+    """A classical config of `problem` measured on the held-out seeds in each of the problem's
+    conditions, as its distance needs them, or None if a run fell."""
+    target = target_of(problem)
+    envs = {"": {}, **{c.name: c.env for c in problem.also}}
+    conditions = {}
+    for name, t in target.conditions.items():
+        m = _condition_model({**config, "env": {**config.get("env", {}), **envs[name]}}, problem.seconds, t)
+        if m is None:
+            return None
+        conditions[name] = m
+    quotients = {}
+    if problem.quotients:
+        first, other = conditions[""].ap, conditions[problem.also[0].name].ap
+        quotients = {m: other.values[m] / first.values[m] for m in problem.quotients}
+    return Joint(conditions, quotients)
 
 
 @dataclass(frozen=True)
@@ -72,7 +141,7 @@ class Profile:
     low: float  # the search range (the fit's bounds)
     high: float
     log: bool
-    models: tuple = ()  # (k,) the refitted models' held-out Measured (None where a run fell)
+    models: tuple = ()  # (k,) the refitted models' held-out Joint (None where a run fell)
     configs: tuple = ()  # (k,) the refitted configs
 
 
@@ -111,21 +180,6 @@ def grid_of(p: fit.FreeParameter, points: int, low: float | None = None, high: f
     return np.geomspace(lo, hi, points) if p.log else np.linspace(lo, hi, points)
 
 
-def held_out_model(config: dict, seconds: float, target: Measured | None = None) -> Measured | None:
-    """A classical config measured on the held-out seeds (median over runs; the ML profile and the
-    population measures where `target` has them), or None if a run fell."""
-    params = params_from_dict(config["env"])
-    runs = protocol.simulate_analysed(params, reference_controller(config, params), protocol.HELD_OUT.seeds, seconds)
-    if any(r.terminated for r in runs):
-        return None
-    ml = protocol.median_profile(runs, axis="ml") if target is not None and target.ml is not None else None
-    population = None
-    if target is not None and target.population is not None:
-        per_run = [protocol.two_axis_measures(r) for r in runs]
-        population = {m: float(np.median([r[m] for r in per_run])) for m in target.population}
-    return Measured(protocol.median_profile(runs), ml, population)
-
-
 def profile(problem: fit.Problem, best: dict[str, float], parameter: str, grid, *, max_evals: int = 200,
             sigma0: float = 0.1, seed: int = 0, ray=None, progress=None) -> Profile:
     """The profile of `parameter` over `grid`: at each value, the other free parameters refitted
@@ -150,9 +204,8 @@ def profile(problem: fit.Problem, best: dict[str, float], parameter: str, grid, 
         for neighbour in (i - 1, i + 1):  # the next step outwards starts here
             if neighbour not in start_of:
                 start_of[neighbour] = dict(result.best)
-        model = held_out_model(result.config, problem.seconds, target_of(problem))
-        held = (fit.FALL_PENALTY if model is None else
-                joint_distance(model, target_of(problem), problem.weights, problem.population_weight))
+        model = held_out_model(problem, result.config)
+        held = fit.FALL_PENALTY if model is None else distance_of(problem, model)
         results[i] = (held, result.evaluation.distance, model, result.config)
         if progress:
             progress(parameter, done + 1, len(grid), float(grid[i]), held)
@@ -161,62 +214,125 @@ def profile(problem: fit.Problem, best: dict[str, float], parameter: str, grid, 
                    tuple(models), tuple(configs))
 
 
-def bootstrap_targets(target: dist.Target | None, data_dir, *, resamples: int = 200, seed: int = 0, ml: bool = False,
-                      population=None) -> list[Measured]:
-    """The target rebuilt `resamples` times from its people resampled with replacement (a group:
-    each subject's median of their trials; one person: their trials), the ML profile (ml=True)
-    from the same draw; and a population target (analysis.population.PopulationTarget) from its
-    subjects in the table resampled likewise, each subject's median of their trials a unit."""
+def with_point(p: Profile, value: float, distance: float, fit_distance: float, model, config) -> Profile:
+    """`p` with one more point at `value`, in grid order: a model known there, such as the fitted
+    preset itself, whose distance bounds the profile at its own value from above (a refit from
+    a neighbour's solution need not find it again). Where the grid has `value` already, the
+    closer of the two is kept."""
+    grid, dist_, fitted = list(p.grid), list(p.distance), list(p.fit_distance)
+    models, configs = list(p.models), list(p.configs)
+    i = int(np.searchsorted(p.grid, value))
+    if i < len(grid) and math.isclose(grid[i], value, rel_tol=1e-12):
+        if distance >= dist_[i]:
+            return p
+        del grid[i], dist_[i], fitted[i], models[i], configs[i]
+    grid.insert(i, value)
+    dist_.insert(i, distance)
+    fitted.insert(i, fit_distance)
+    models.insert(i, model)
+    configs.insert(i, config)
+    return dataclasses.replace(p, grid=np.asarray(grid), distance=np.asarray(dist_), fit_distance=np.asarray(fitted),
+                               models=tuple(models), configs=tuple(configs))
+
+
+def bootstrap_targets(conditions, data_dir, *, resamples: int = 200, seed: int = 0, ml: bool = False,
+                      quotients=()) -> list[Joint]:
+    """The targets rebuilt `resamples` times from their people resampled with replacement.
+
+    `conditions`: (name, recorded target or None, population target or None) per condition, as
+    target_of names them ("" first). A recorded target's units are its subjects (each one's
+    median of their trials) or, for one person, their trials; its ML profile (ml=True) comes
+    from the same draw. Conditions of the same subjects (eyes open and closed) share each draw,
+    and so do population groups of the same subjects; the table's draws are apart from the
+    recordings'. `quotients`: the measures of a joint fit's Romberg quotients, eyes closed (the
+    second condition) over open (the first), each draw's the median of its subjects' quotients
+    (for one person, the ratio of the two drawn profiles)."""
     rng = np.random.default_rng(seed)
-    draws: list[dict] = [{} for _ in range(resamples)]
-    if target is not None:
+    pop_rng = np.random.default_rng([seed, 1])  # apart from the recordings' draws
+    conditions = list(conditions)
+    recorded, populations = {}, {}
+    if any(t is not None for _, t, _ in conditions):
         trials = {t.name: t for t in dist.all_trials(data_dir)}
-        missing = [n for n in target.trials if n not in trials]
-        if missing:
-            raise ValueError(f"{target.name}: trials {missing} are not under {data_dir}")
+    for name, target, population in conditions:
+        if target is not None:
+            missing = [n for n in target.trials if n not in trials]
+            if missing:
+                raise ValueError(f"{target.name}: trials {missing} are not under {data_dir}")
+            by_subject = len(target.subjects) > 1
 
-        def units_of(axis):
-            if len(target.subjects) > 1:
-                return [dist.median_profile([dist.trial_profile(trials[n], axis=axis) for n in target.trials
-                                             if trials[n].subject == s]) for s in target.subjects]
-            return [dist.trial_profile(trials[n], axis=axis) for n in target.trials]
+            def units_of(axis, target=target, by_subject=by_subject):
+                if by_subject:
+                    return [dist.median_profile([dist.trial_profile(trials[n], axis=axis) for n in target.trials
+                                                 if trials[n].subject == s]) for s in target.subjects]
+                return [dist.trial_profile(trials[n], axis=axis) for n in target.trials]
 
-        units = units_of("ap")
-        if len(units) < 2:
-            raise ValueError(f"{target.name}: one trial cannot be resampled")
-        ml_units = units_of("ml") if ml else None
-        for d in draws:
-            pick = rng.integers(0, len(units), len(units))
-            d["ap"] = dist.median_profile([units[i] for i in pick])
-            if ml_units is not None:
-                d["ml"] = dist.median_profile([ml_units[i] for i in pick])
-    if population is not None:
-        from ..analysis.data import load_hbedb_metadata
-        from ..analysis.population import per_subject_values
+            units = units_of("ap")
+            if len(units) < 2:
+                raise ValueError(f"{target.name}: one trial cannot be resampled")
+            keys = tuple(sorted(target.subjects)) if by_subject else (name,)  # trials: each condition its own
+            order = [sorted(target.subjects).index(s) for s in target.subjects] if by_subject else None
+            recorded[name] = (keys, order, units, units_of("ml") if ml else None)
+        if population is not None:
+            from ..analysis.data import load_hbedb_metadata
+            from ..analysis.population import per_subject_values
 
-        table = load_hbedb_metadata(pathlib.Path(data_dir) / "hbedb" / "BDSinfoCOP.txt")
-        values = per_subject_values(table, population.subjects, population.vision)
-        n = len(population.subjects)
-        pop_rng = np.random.default_rng([seed, 1])  # apart from the recordings' draws
-        for d in draws:
-            pick = pop_rng.integers(0, n, n)
-            d["population"] = {m: float(np.median(v[pick])) for m, v in values.items()}
-    return [Measured(d.get("ap"), d.get("ml"), d.get("population")) for d in draws]
+            table = load_hbedb_metadata(pathlib.Path(data_dir) / "hbedb" / "BDSinfoCOP.txt")
+            populations[name] = (tuple(sorted(population.subjects)),
+                                 [sorted(population.subjects).index(s) for s in population.subjects],
+                                 per_subject_values(table, population.subjects, population.vision))
+    ratios = None
+    if quotients and len(conditions) >= 2 and conditions[0][1] is not None and len(conditions[0][1].subjects) > 1:
+        from ..analysis.romberg import subject_romberg
+
+        first = conditions[0][1]
+        romberg = subject_romberg(data_dir, subjects=first.subjects, measures=tuple(quotients))
+        ratios = (tuple(sorted(first.subjects)), {m: np.array([r[romberg.subjects.index(s)] for s in sorted(first.subjects)])
+                                                  for m, r in romberg.ratios.items()})
+    out = []
+    for _ in range(resamples):
+        picks: dict[tuple, np.ndarray] = {}  # the people drawn, by who they are: shared by their conditions
+
+        def pick(keys, n, generator):
+            if keys not in picks:
+                picks[keys] = generator.integers(0, n, n)
+            return picks[keys]
+
+        drawn = {}
+        for name, _, _ in conditions:
+            ap = ml_ = population = None
+            if name in recorded:
+                keys, order, units, ml_units = recorded[name]
+                idx = pick(keys, len(units), rng)
+                chosen = idx if order is None else [order.index(i) for i in idx]  # sorted position -> unit
+                ap = dist.median_profile([units[i] for i in chosen])
+                if ml_units is not None:
+                    ml_ = dist.median_profile([ml_units[i] for i in chosen])
+            if name in populations:
+                keys, order, values = populations[name]
+                idx = pick(("population", *keys), len(keys), pop_rng)
+                chosen = [order.index(i) for i in idx]
+                population = {m: float(np.median(v[chosen])) for m, v in values.items()}
+            drawn[name] = Measured(ap, ml_, population)
+        q = {}
+        if quotients:
+            if ratios is not None:
+                q = {m: float(np.median(r[picks[ratios[0]]])) for m, r in ratios[1].items()}
+            else:
+                first, other = drawn[conditions[0][0]].ap, drawn[conditions[1][0]].ap
+                q = {m: other.values[m] / first.values[m] for m in quotients}
+        out.append(Joint(drawn, q))
+    return out
 
 
-def support(p: Profile, best_model: Measured, targets: list[Measured], weights: dist.Weights = dist.Weights(),
-            population_weight: float = fit.POPULATION_WEIGHT) -> np.ndarray:
+def support(p: Profile, best_model: Joint, targets: list[Joint], weights: dist.Weights = dist.Weights(),
+            population_weight: float = fit.POPULATION_WEIGHT, quotient_weight: float = 1.0) -> np.ndarray:
     """(k,): per grid value, the fraction of `targets` to which its model is at least as close as
     best_model is."""
-    best = np.array([joint_distance(best_model, t, weights, population_weight) for t in targets])
-    out = []
-    for model in p.models:
-        if model is None:
-            out.append(0.0)
-            continue
-        d = np.array([joint_distance(model, t, weights, population_weight) for t in targets])
-        out.append(float(np.mean(d <= best)))
-    return np.asarray(out)
+    def distances(model):
+        return np.array([problem_distance(model, t, weights, population_weight, quotient_weight) for t in targets])
+
+    best = distances(best_model)
+    return np.asarray([0.0 if model is None else float(np.mean(distances(model) <= best)) for model in p.models])
 
 
 def interval(p: Profile, support_: np.ndarray, level: float = SUPPORT) -> Interval:

@@ -1,10 +1,12 @@
 """What the data identify in a fitted preset: each free parameter's profile of the distance, and
 the interval of its values that the data cannot tell from the best (experiments/profiles.py).
 
-The preset is profiled against the target it was fitted to, on its own body, with the classical
-controller's free parameters (fit.CLASSICAL_FREE, or those of --free; --parameters picks some). A
-two-axis preset is profiled against the recordings' ML COP too, and a population target
-(--target population:Old) adds the population table's measures, as the fit's objective has them. --hold NAME=VALUE
+The preset is profiled against the targets it was fitted to, on its own body, with the classical
+controller's free parameters (fit.CLASSICAL_FREE, or those of --free; --parameters picks some),
+with the fit's objective: eyes open and closed of the same subjects are a joint fit with their
+Romberg quotients, a two-axis preset is profiled against the recordings' ML COP too, and a
+population target (--target population:Old) adds the population table's measures. A one-axis
+preset fitted through the two-axis model takes that model's ML axis from --ml-axis-from. --hold NAME=VALUE
 keeps a parameter at a value for the whole study (it is then not refitted): the delay profiled
 with the muscle at a physiological contraction time is
     study profiles --parameters sensory_delay --hold muscle_time_constant=0.113 --grid sensory_delay=0.05:0.25
@@ -24,6 +26,8 @@ import json
 import pathlib
 import sys
 import time
+
+import numpy as np
 
 from ..analysis import distance as dist
 from ..experiments import cluster, fit
@@ -48,25 +52,54 @@ def _pairs(specs: list[str], what: str) -> dict[str, str]:
     return out
 
 
-def preset_problem(preset: str, target: dist.Target | None, *, hold: dict[str, float], runs: int = 4,
-                   seconds: float = 60.0, population=None, free=None) -> tuple[fit.Problem, dict[str, float]]:
+def preset_problem(preset: str, targets: list[dist.Target], *, hold: dict[str, float], runs: int = 4,
+                   seconds: float = 60.0, populations=(), free=None, data_dir=DATA,
+                   romberg_weight: float = 1.0, ml_axis_from: str | None = None) -> tuple[fit.Problem, dict[str, float]]:
     """The classical fit's problem around a preset (on the target's body unless the preset has
-    its own) and the preset's values of the free parameters: against the target's AP profile, a
-    two-axis preset's against its ML profile too, and against a population target's measures."""
+    its own) and the preset's values of the free parameters, with the fit's objective: each
+    recorded target in its condition (a two-axis preset's against its ML profile too), each
+    population target's measures, and the Romberg quotients of eyes open and closed.
+    `ml_axis_from`: a two-axis preset whose ML axis (its ml_ fields and ML gains) a one-axis
+    preset fitted through the two-axis model is profiled with."""
+    populations = list(populations)
+    if not targets and not populations:
+        raise ValueError("no target")
     base = resolve({"env": {"preset": preset}}, f"preset {preset}")
-    body_of = population if population is not None else target
-    if body_of is not None and body_of.height_m is not None and \
-            not {"mass", "length", "inertia"} <= set(load_preset(preset)):
-        fit.apply_body(base, body_of)  # a preset fitted before bodies were the target's
-    free = tuple(p for p in (free or fit.CLASSICAL_FREE) if p.name not in hold)
+    if ml_axis_from:
+        ml = resolve({"env": {"preset": ml_axis_from}}, f"--ml-axis-from {ml_axis_from}")
+        if params_from_dict(ml["env"]).axes != 2:
+            raise ValueError(f"--ml-axis-from {ml_axis_from}: not a two-axis preset")
+        base["env"].update({k: v for k, v in ml["env"].items() if k.startswith("ml_")})
+        base["train"].update({k: v for k, v in ml["train"].items() if k.endswith("_ml")})
     two_axis = params_from_dict(base["env"]).axes == 2
-    if population is not None and not two_axis:
+    if populations and not two_axis:
         raise ValueError(f"preset {preset}: a population target needs a two-axis preset")
-    problem = fit.Problem("classical", base, free, None if target is None else target.profile,
-                          seeds=tuple(range(1, runs + 1)), seconds=seconds, population=population,
-                          ml_target=target.ml_profile if two_axis and target is not None else None)
+    target = targets[0] if targets else dist.Target(populations[0].name, None, (), populations[0].subjects,
+                                                    populations[0].vision, populations[0].height_m,
+                                                    populations[0].mass_kg)
+    body_of = populations[0] if populations else target
+    if body_of.height_m is not None and not {"mass", "length", "inertia"} <= set(load_preset(preset)):
+        fit.apply_body(base, body_of)  # a preset fitted before bodies were the target's
+    base["env"]["eyes_closed"] = target.vision == "Closed"
+    conditions = fit.joint_conditions(target, list(targets), populations, two_axis=two_axis, data_dir=data_dir,
+                                      romberg_weight=romberg_weight)
+    free = tuple(p for p in (free or fit.CLASSICAL_FREE) if p.name not in hold)
+    problem = fit.Problem("classical", base, free, target.profile, seeds=tuple(range(1, runs + 1)), seconds=seconds,
+                          also=conditions.also, quotients=conditions.quotients, quotient_weight=romberg_weight,
+                          population=conditions.population, ml_target=conditions.ml_target)
     problem = dataclasses.replace(problem, base_config=problem.config(hold))  # model fields and gains alike
     return problem, fit.base_values(problem)
+
+
+def bootstrap_conditions(problem: fit.Problem, targets: list[dist.Target]) -> list[tuple]:
+    """(name, recorded target, population target) per condition of `problem`, as
+    experiments.profiles.bootstrap_targets takes them; `targets` are its recorded targets in order."""
+    recorded = iter(targets)
+    first = next(recorded, None)
+    out = [("", first, problem.population)]
+    for c in problem.also:
+        out.append((c.name, next(recorded) if c.target is not None else None, c.population))
+    return out
 
 
 def _units() -> dict[str, str]:
@@ -75,11 +108,11 @@ def _units() -> dict[str, str]:
     return {**units, "kp": "m g h", "kd": "m g h s", "ki": "m g h/s"}
 
 
-def markdown(preset: str, target: dist.Target | None, population, at_preset: float, best_distance: float, intervals, profiles_, supports,
-             hold: dict[str, float], resamples: int, command: str) -> str:
-    what = "subjects" if target is None or len(target.subjects) > 1 else "trials"
-    against = ([f"{target.name} ({len(target.subjects)} subjects, {len(target.trials)} trials)"] if target else []) + \
-        ([f"{population.name} ({len(population.subjects)} subjects)"] if population is not None else [])
+def markdown(preset: str, targets: list[dist.Target], populations, at_preset: float, best_distance: float, intervals,
+             profiles_, supports, hold: dict[str, float], resamples: int, command: str) -> str:
+    what = "subjects" if not targets or len(targets[0].subjects) > 1 else "trials"
+    against = [f"{t.name} ({len(t.subjects)} subjects, {len(t.trials)} trials)" for t in targets] + \
+        [f"{p.name} ({len(p.subjects)} subjects)" for p in populations]
     lines = [f"Preset `{preset}` against {' and '.join(against)}. Command: `{command}`.", "",
              f"The preset's held-out distance: {at_preset:.3g}; the best model found: {best_distance:.3g}. A value's "
              f"support is the fraction of {resamples} targets rebuilt from the {what} resampled with replacement that "
@@ -112,8 +145,13 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m pendulum_core study profiles", description=__doc__.split("\n\n")[0])
     ap.add_argument("--preset", default="young_adult", help="the fitted preset to profile")
     ap.add_argument("--target", action="append", default=None,
-                    help="the target it was fitted to (fit's --target; default group:Young:Open): a recorded one "
-                         "and/or one population:AGE[:VISION]")
+                    help="the targets it was fitted to, as fit's --target (default group:Young:Open): recorded ones "
+                         "(eyes open and closed: a joint fit, with the Romberg quotients) and population:AGE[:VISION]")
+    ap.add_argument("--romberg-weight", type=float, default=1.0,
+                    help="as fit's: the weight of each Romberg quotient's term in a joint fit of eyes open and closed")
+    ap.add_argument("--ml-axis-from", default=None, metavar="PRESET",
+                    help="a one-axis preset fitted through the two-axis model: the two-axis preset whose ML axis "
+                         "it was fitted with (e.g. young_adult_2d)")
     ap.add_argument("--free", action="append", default=None, metavar="NAME=LOW:HIGH[:log]",
                     help="the fit's free parameters (repeatable; default: the classical controller's list)")
     ap.add_argument("--parameters", nargs="*", default=None, help="free parameters to profile (default: all)")
@@ -151,16 +189,15 @@ def main(argv: list[str] | None = None) -> int:
             except ValueError:
                 raise ValueError(f"--grid {name}={rng}: expected NAME=LOW:HIGH with numbers") from None
         specs = args.target or ["group:Young:Open"]
-        recorded = [t for t in specs if not t.startswith("population:")]
-        populations = [t for t in specs if t.startswith("population:")]
-        if len(recorded) > 1 or len(populations) > 1:
-            raise ValueError(f"--target {specs}: at most one recorded target and one population target")
         from ..analysis.population import parse_population_target
-        target = dist.parse_target(recorded[0], args.data) if recorded else None
-        population = parse_population_target(populations[0], args.data) if populations else None
+        targets = [dist.parse_target(t, args.data) for t in specs if not t.startswith("population:")]
+        populations = [parse_population_target(t, args.data) for t in specs if t.startswith("population:")]
+        if len({p.vision for p in populations}) < len(populations):
+            raise ValueError(f"--target {specs}: the same population condition twice")
         free = tuple(fit.parse_free(f) for f in args.free) if args.free else None
-        problem, best = preset_problem(args.preset, target, hold=hold, runs=args.runs, seconds=args.seconds,
-                                       population=population, free=free)
+        problem, best = preset_problem(args.preset, targets, hold=hold, runs=args.runs, seconds=args.seconds,
+                                       populations=populations, free=free, data_dir=args.data,
+                                       romberg_weight=args.romberg_weight, ml_axis_from=args.ml_axis_from)
         names = [p.name for p in problem.free]
         chosen = args.parameters or names
         for name in [*chosen, *grids]:
@@ -173,13 +210,12 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     ray = None if args.no_ray else cluster.start(args.address, args.workers)
     t0 = time.perf_counter()
-    targets = prof.bootstrap_targets(target, args.data, resamples=args.resamples, ml=problem.ml_target is not None,
-                                     population=population)
-    own = prof.target_of(problem)
-    preset_model = prof.held_out_model(problem.base_config, args.seconds, own)
-    at_preset = (fit.FALL_PENALTY if preset_model is None else
-                 prof.joint_distance(preset_model, own, problem.weights, problem.population_weight))
-    against = " and ".join(t.name for t in (target, population) if t is not None)
+    resampled = prof.bootstrap_targets(bootstrap_conditions(problem, targets), args.data,
+                                       resamples=args.resamples, ml=problem.ml_target is not None,
+                                       quotients=tuple(problem.quotients))
+    preset_model = prof.held_out_model(problem, problem.base_config)
+    at_preset = fit.FALL_PENALTY if preset_model is None else prof.distance_of(problem, preset_model)
+    against = " and ".join(t.name for t in [*targets, *populations])
     log(f"{args.preset} against {against}: held-out distance {at_preset:.4f}")
     profiles_ = []
     for name in chosen:
@@ -187,6 +223,12 @@ def main(argv: list[str] | None = None) -> int:
         grid = prof.grid_of(spec, args.points, *grids.get(name, (None, None)))
         profiles_.append(prof.profile(problem, best, name, grid, max_evals=args.max_evals, ray=ray, progress=lambda n, i, k, v, d: log(
             f"{n}: {i}/{k} at {v:.4g}: held-out distance {d:.4f} ({time.perf_counter() - t0:.0f} s)")))
+    # The preset is a point of every profile: at its own values it is as good as it is,
+    # whatever the refits from a neighbouring grid value find.
+    if preset_model is not None:
+        at_preset_fit = problem.evaluate(np.array([p.to_unit(best[p.name]) for p in problem.free])).distance
+        profiles_ = [prof.with_point(p, best[p.parameter], at_preset, at_preset_fit, preset_model, problem.base_config)
+                     for p in profiles_]
     # Each value is compared with the best model found: the preset's own, or a profile point's
     # (held-out distances, so the search's own seeds do not pick it).
     candidates = [(at_preset, preset_model, problem.base_config)] + [
@@ -197,15 +239,17 @@ def main(argv: list[str] | None = None) -> int:
         print("error: every model fell on the held-out seeds", file=sys.stderr)
         return 1
     write_atomically(out / "best_config.json", json.dumps(best_config, indent=2) + "\n")  # a preset candidate
-    supports = [prof.support(p, best_model, targets, problem.weights, problem.population_weight) for p in profiles_]
+    supports = [prof.support(p, best_model, resampled, problem.weights, problem.population_weight,
+                             problem.quotient_weight) for p in profiles_]
     intervals = [prof.interval(p, s) for p, s in zip(profiles_, supports)]
     command = " ".join(["python -m pendulum_core study profiles", *(argv if argv is not None else sys.argv[1:])])
     buf = io.StringIO()
     w = csv.writer(buf)
-    w.writerow(["parameter", "value", "held_out_distance", "fit_distance", "support"])
+    w.writerow(["parameter", "value", "held_out_distance", "fit_distance", "support", "point"])
     for p, sup in zip(profiles_, supports):
-        for v, d, f, s in zip(p.grid, p.distance, p.fit_distance, sup):
-            w.writerow([p.parameter, f"{v:.6g}", f"{d:.6g}", f"{f:.6g}", f"{s:.4g}"])
+        for v, d, f, s, c in zip(p.grid, p.distance, p.fit_distance, sup, p.configs):
+            w.writerow([p.parameter, f"{v:.6g}", f"{d:.6g}", f"{f:.6g}", f"{s:.4g}",
+                        "preset" if c is problem.base_config else "refit"])
     write_atomically(out / "profiles.csv", buf.getvalue())
     write_atomically(out / "intervals.json", json.dumps(
         {"preset": args.preset, "target": against, "best_held_out_distance": best_distance,
@@ -215,7 +259,7 @@ def main(argv: list[str] | None = None) -> int:
                                       "open_high": iv.open_high, "identified": iv.identified, "coarse": iv.coarse}
                        for iv in intervals}},
         indent=2) + "\n")
-    write_atomically(out / "profiles.md", markdown(args.preset, target, population, at_preset, best_distance, intervals, profiles_, supports,
+    write_atomically(out / "profiles.md", markdown(args.preset, targets, populations, at_preset, best_distance, intervals, profiles_, supports,
                                                    hold, args.resamples, command))
     if args.update_preset:
         path = update_preset(args.preset, intervals)
