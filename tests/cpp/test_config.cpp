@@ -3,8 +3,12 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
 
 #include "config/config.hpp"
+#include "config/presets.hpp"
 
 using namespace trainer;
 
@@ -16,6 +20,17 @@ std::string error_of(const std::string& json) {
     return e.what();
   }
   return "";
+}
+
+// A shipped preset's file read as plain JSON, apart from the config reader: the gains it must
+// hand on, whatever its fit last set them to.
+nlohmann::json shipped_preset(const std::string& name) {
+  for (const std::string& dir : preset_dirs()) {
+    std::ifstream in(std::filesystem::path(dir) / (name + ".json"));
+    if (in) return nlohmann::json::parse(in);
+  }
+  FAIL("no preset file " << name << ".json");
+  return {};
 }
 }  // namespace
 
@@ -207,17 +222,20 @@ TEST_CASE("every schema field is documented, named once, and its default lies wi
 }
 
 TEST_CASE("a preset carries the controller fitted with it, and the config's own gains win", "[config][preset]") {
+  const nlohmann::json fitted = shipped_preset("young_adult")["controller"];
+  const nlohmann::json fitted_2d = shipped_preset("young_adult_2d")["controller"];
   const Config young = parse_config(R"({"env": {"preset": "young_adult"}})", "cfg.json");
-  CHECK(young.env.stiffness == 351.0);
-  CHECK(young.train.reference[0].kp == 1.05);
-  CHECK(young.train.reference[0].kd == 0.3233);
+  CHECK(young.env.stiffness == shipped_preset("young_adult")["env"]["stiffness"].get<double>());
+  CHECK(young.train.reference[0].kp == fitted["kp"].get<double>());
+  CHECK(young.train.reference[0].kd == fitted["kd"].get<double>());
   CHECK(young.train.reference[0].ki == 0.0);
   const Config two = parse_config(R"({"env": {"preset": "young_adult_2d"}})", "cfg.json");
-  CHECK(two.train.reference[1].kp == 1.299);
-  CHECK(two.train.reference[1].kd == 0.07209);
+  CHECK(two.train.reference[1].kp == fitted_2d["kp_ml"].get<double>());
+  CHECK(two.train.reference[1].kd == fitted_2d["kd_ml"].get<double>());
+  CHECK(two.train.reference[1].kp != two.train.reference[0].kp);  // the ML gains are the ML axis's own
   const Config own = parse_config(R"({"env": {"preset": "young_adult"}, "train": {"reference_kp": 1.7}})", "cfg.json");
   CHECK(own.train.reference[0].kp == 1.7);
-  CHECK(own.train.reference[0].kd == 0.3233);  // the preset's, where the config sets none
+  CHECK(own.train.reference[0].kd == fitted["kd"].get<double>());  // the preset's, where the config sets none
   CHECK(parse_config(R"({"env": {"preset": "thesis"}})", "cfg.json").train.reference[0].kp == 1.3);
 }
 
@@ -227,9 +245,9 @@ TEST_CASE("a recipe is a named base between the preset and the config's own sect
   CHECK(c.agent.smooth_temporal == 300.0);
   CHECK(c.env.w_omega == 0.045);
   CHECK(c.env.observe_efference);
-  CHECK(c.env.stiffness == 351.0);  // the preset's model
+  CHECK(c.env.stiffness == shipped_preset("young_adult")["env"]["stiffness"].get<double>());  // the preset's model
   CHECK(c.train.total_steps == 30000);
-  CHECK(c.train.reference[0].kp == 1.05);  // the preset's controller
+  CHECK(c.train.reference[0].kp == shipped_preset("young_adult")["controller"]["kp"].get<double>());  // its controller
   // The config's own values, then --set, win over the recipe's.
   const Config own = parse_config(R"({"recipe": "td3_fitted", "agent": {"tau": 0.01}, "env": {"w_omega": 0.2}})",
                                   "cfg.json", {"agent.smooth_spatial=1"});

@@ -9,6 +9,7 @@ import pytest
 import pendulum_core as pc
 from pendulum_core.analysis import distance as dist
 from pendulum_core.experiments import fit
+from pendulum_core.model.params import preset_controller
 
 pytest.importorskip("cma", reason="cma is the optional extra 'sweep' (pip install -e '.[sweep]')")
 
@@ -295,7 +296,7 @@ def test_population_terms_are_the_log_ratios_of_the_runs_median_dataset_measures
     from pendulum_core.experiments import protocol
 
     p = pc.make_params(preset="young_adult_2d")
-    ctl = pc.ClassicalController.relative(p, 1.126, 0.4467, 0.0, 1.299, 0.07209)
+    ctl = pc.ClassicalController.relative(p, **preset_controller("young_adult_2d"))
     target = PopulationTarget("t", {"resultant_velocity_mm_s": 8.0, "ellipse_area_mm2": 200.0,
                                     "mean_frequency_hz": 0.2}, (1,), "Open", 1.7, 65.0)
     e = fit.score(p, ctl, None, seeds=(1, 2, 3), population=target, population_weight=2.0)
@@ -317,16 +318,18 @@ def test_a_population_target_finds_the_ml_disturbance_it_was_measured_from():
     from pendulum_core.experiments import protocol
 
     truth = 2.0
-    p = pc.make_params(preset="young_adult_2d", ml_slow_disturbance=truth)
-    ctl = pc.ClassicalController.relative(p, 1.126, 0.4467, 0.0, 1.299, 0.07209)
+    # Both disturbances' correlation times well inside a run, so that six runs of 60 s measure
+    # the level (the preset's drifts, 25 s AP and 53 s ML, leave six runs' area to chance).
+    quick = {"ml_slow_time_constant": 5.0, "slow_time_constant": 5.0}
+    p = pc.make_params(preset="young_adult_2d", ml_slow_disturbance=truth, **quick)
+    ctl = pc.ClassicalController.relative(p, **preset_controller("young_adult_2d"))
     runs = protocol.simulate_analysed(p, ctl, range(101, 107), 60.0)
     measured = [protocol.two_axis_measures(r) for r in runs]
     person = PopulationTarget("stand-in", {m: float(np.median([r[m] for r in measured]))
                                            for m in ("resultant_velocity_mm_s", "ellipse_area_mm2",
                                                      "mean_frequency_hz")}, (1,), "Open", 1.7, 65.0)
-    base = {"env": {"preset": "young_adult_2d"},
-            "train": {"reference_kp": 1.126, "reference_kd": 0.4467, "reference_kp_ml": 1.299,
-                      "reference_kd_ml": 0.07209}}
+    base = {"env": {"preset": "young_adult_2d", **quick},
+            "train": {f"reference_{k}": v for k, v in preset_controller("young_adult_2d").items()}}
     profile = protocol.median_profile(runs)
     problem = fit.Problem("classical", base, (fit.FreeParameter("ml_slow_disturbance", 0.05, 10.0, True),),
                           profile, seeds=(1, 2, 3, 4, 5, 6), population=person)

@@ -72,18 +72,19 @@ def test_the_linear_model_steps_as_the_reference_model_does(preset, changes):
     ("young_adult", {"w_omega": 0.045, "w_tau": 0.123, "w_rate": 20.0}),  # a cost on the command's change
 ])
 def test_the_stationary_cost_is_the_mean_cost_of_long_simulations(preset, changes):
-    """The fitted PD's analytic cost per step against the mean of -reward over 512 runs of 300 s
-    after 10 s (a standard error of about 1% of the mean): within 3%."""
+    """The fitted PD's analytic cost per step against the mean of -reward over 768 runs of 400 s
+    after 10 s (a standard error of at most 1.4% of the mean, with a slow disturbance correlated
+    over 25 s): within 3%."""
     p = pc.make_params(preset=preset, **changes)
     gains = preset_controller(preset) or {"kp": 1.5, "kd": 0.5}
     mgl = p.mass * p.gravity * p.length
     model = linear.linearise(p)
     cost = linear.stationary_cost(model, linear.pd_policy(model, p, gains["kp"] * mgl, gains["kd"] * mgl))
     ctl = pc.ClassicalController.relative(p, gains["kp"], gains["kd"])
-    runs = [pc.simulate(p, policy=ctl, duration=310.0, seed=500 + s) for s in range(512)]
+    runs = [pc.simulate(p, policy=ctl, duration=410.0, seed=500 + s) for s in range(768)]
     assert not any(r.terminated for r in runs)
     per_run = np.array([np.mean(-r.reward[1000:]) for r in runs])
-    assert np.std(per_run) / np.sqrt(per_run.size) < 0.012 * per_run.mean()
+    assert np.std(per_run) / np.sqrt(per_run.size) < 0.014 * per_run.mean()
     assert cost == pytest.approx(per_run.mean(), rel=0.03)
 
 
@@ -206,9 +207,9 @@ def test_the_best_policies_are_ordered_and_the_best_static_one_is_a_local_optimu
         return
     assert best.gradient_norm < 1e-2
     rng = np.random.default_rng(0)
-    for _ in range(20):
+    for _ in range(20):  # the valley's flattest directions leave the stopping point 1e-7 above its floor
         nudged = best.K * (1 + 1e-3 * rng.standard_normal(best.K.size))
-        assert cost(nudged) >= best.cost * (1 - 1e-9)
+        assert cost(nudged) >= best.cost * (1 - 1e-6)
 
 
 @pytest.mark.parametrize("w_rate", [0.0, 20.0])
