@@ -344,3 +344,25 @@ def test_policies_near_the_floor_cost_their_ratio_in_the_linear_model_and_in_sim
     text = "\n".join(floors.near_floor_markdown(result, spec))
     assert "| 1.5 |" in text and "(the floor)" in text
     assert floors.main(["--near-floor", "1", "--near-floor-ratios", "1.1,0.9"]) == 2  # a ratio below the floor
+
+
+def test_a_policys_gain_at_upright_and_each_axis_loop_against_the_whole_closed_loop():
+    """policy_gain recovers a linear policy's matrix and an odd tanh network's first-order gain;
+    axis_spectral_radii splits the block-diagonal closed loop by axis (its largest radius is the
+    whole loop's, from numpy's eigenvalues), and a destabilising ML gain shows on ML alone."""
+    rng = np.random.default_rng(0)
+    W = rng.standard_normal((2, 5))
+    np.testing.assert_allclose(linear.policy_gain(lambda y: W @ y, 5), W, atol=1e-9)
+    np.testing.assert_allclose(linear.policy_gain(lambda y: np.tanh(W @ y), 5), W, atol=1e-6)
+    p = pc.make_params(preset="young_adult_2d")
+    model = linear.linearise(p)
+    gains = preset_controller("young_adult_2d")
+    mgh = p.mass * p.gravity * p.length
+    K = linear.pd_policy(model, p, [gains["kp"] * mgh, gains["kp_ml"] * mgh], [gains["kd"] * mgh, gains["kd_ml"] * mgh])
+    radii = linear.axis_spectral_radii(p, K)
+    whole = np.max(np.abs(np.linalg.eigvals(model.A + model.B @ K @ model.C)))
+    assert len(radii) == 2 and max(radii) == pytest.approx(whole, rel=1e-9) and max(radii) < 1
+    pushed = linear.pd_policy(model, p, [gains["kp"] * mgh, -3.0 * mgh], [gains["kd"] * mgh, gains["kd_ml"] * mgh])
+    ap, ml = linear.axis_spectral_radii(p, pushed)
+    assert ap == pytest.approx(radii[0], rel=1e-12) and ml > 1  # ML torque with the lean: ML grows, AP as before
+    assert linear.stationary_cost(model, pushed) == float("inf")

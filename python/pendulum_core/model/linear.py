@@ -258,6 +258,33 @@ def closed_loop(model: LinearModel, K) -> np.ndarray:
     return model.A + model.B @ _gain(model, K) @ model.C
 
 
+def policy_gain(act, n_obs: int, h: float = 1e-5) -> np.ndarray:
+    """(m, n_obs): a policy's gain about upright, d action / d observation at the zero
+    observation by central differences, `act` mapping an observation (n_obs,) to its action (m,):
+    the linear policy it is near upright (through an odd actor's kinks at 0, where the one-sided
+    derivatives differ, their mean)."""
+    columns = []
+    for i in range(n_obs):
+        e = np.zeros(n_obs)
+        e[i] = h
+        columns.append((np.atleast_1d(np.asarray(act(e), dtype=float)) -
+                        np.atleast_1d(np.asarray(act(-e), dtype=float))) / (2 * h))
+    return np.array(columns).T
+
+
+def axis_spectral_radii(p: _core.Params, K) -> list[float]:
+    """Per axis, the spectral radius of that axis's linearised closed loop under a = K y (K
+    (axes, n) over the whole observation; gains from one axis's observation to the other's
+    action left out): above 1, that axis's loop grows away from upright."""
+    K = np.atleast_2d(np.asarray(K, dtype=float))
+    layout = p.observation_layout()
+    radii = []
+    for axis, q in enumerate(axis_params(p)):
+        columns = [i for i, entry in enumerate(layout) if entry[2] == axis]
+        radii.append(float(np.max(np.abs(np.linalg.eigvals(closed_loop(_axis_model(q), K[axis, columns]))))))
+    return radii
+
+
 def stationary_cost(model: LinearModel, K) -> float:
     """The cost per step of a = K y in the stationary state; inf if the closed loop is unstable."""
     A_K = closed_loop(model, K)

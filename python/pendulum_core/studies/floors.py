@@ -78,17 +78,24 @@ def floors(config: dict, spec: protocol.Protocol, run_dirs=(), actor: str = "bes
                    linear.episode_cost(model, pd, steps, initial)),
                   ("classical reference", classical, None if pid else linear.stationary_cost(model, K_classical),
                    None if pid else linear.episode_cost(model, K_classical, steps, initial))]
+    gains = {"best static linear policy": best.K, "best PD": pd, "classical reference": None if pid else K_classical}
     for name, policy, stationary, analytic in candidates:
         log(f"simulating the {name}")
         rows[name] = {**measure(p, policy, spec), "analytic": analytic,
                       **({} if stationary is None else {"stationary": stationary})}
+        if gains.get(name) is not None:
+            rows[name]["upright_radius"] = linear.axis_spectral_radii(p, gains[name])
     for d in run_dirs:
         run = load_run(d, actor)
         if run.params.axes != p.axes or run.params.observation_dim != p.observation_dim:
             raise ValueError(f"{d}: its model's observation is not the config's ({run.params.observation_dim} "
                              f"against {p.observation_dim} entries)")
         log(f"simulating {d}")
-        rows[f"learned: {pathlib.Path(d).name}"] = measure(run.params, run.actor, spec)
+        # The actor near upright is the linear policy of its gain there: an axis whose loop with
+        # that gain grows from upright holds only by the actor's nonlinearity, or falls.
+        gain = linear.policy_gain(run.actor.forward, run.params.observation_dim)
+        rows[f"learned: {pathlib.Path(d).name}"] = {**measure(run.params, run.actor, spec),
+                                                    "upright_radius": linear.axis_spectral_radii(run.params, gain)}
     for row in rows.values():
         if "cost" in row:
             row["cost_vs_best_static"] = row["cost"] / best.cost
@@ -201,20 +208,25 @@ def markdown(name: str, result: dict, spec: protocol.Protocol) -> list[str]:
              f"best static linear policy's cost over such runs, on the linearised model: {result['floor']:.3g} per "
              "step.", "",
              "| controller | cost per step over the runs (simulated) | / best static linear | stationary cost "
-             "(linear model) | / best static linear | stood | " + " | ".join(LABELS[m] for m in MEASURES) + " |",
-             "|---|---|---|---|---|---|" + "---|" * len(MEASURES)]
+             "(linear model) | / best static linear | stood | " + " | ".join(LABELS[m] for m in MEASURES) +
+             " | loop at upright, per axis |",
+             "|---|---|---|---|---|---|" + "---|" * len(MEASURES) + "---|"]
     for label, row in result["rows"].items():
         stationary = (f"{row['stationary']:.3g} | {row['stationary_vs_best_static']:.2f}" if "stationary" in row
                       else " | ")
         if "cost" not in row:
-            lines.append(f"| {label} | | | {stationary} | |" + " |" * len(MEASURES))
+            lines.append(f"| {label} | | | {stationary} | |" + " |" * len(MEASURES) + " |")
             continue
+        radius = " / ".join(f"{r:.4f}" for r in row.get("upright_radius", ()))
         lines.append(f"| {label} | {row['cost']:.3g} | {row['cost_vs_best_static']:.2f} | {stationary} | "
-                     f"{row['stood']}/{row['runs']} | " + " | ".join(fmt(row[m]) for m in MEASURES) + " |")
+                     f"{row['stood']}/{row['runs']} | " + " | ".join(fmt(row[m]) for m in MEASURES) + f" | {radius} |")
     return lines + ["", "The first ratio is over the best static linear policy for these runs "
                     f"({result['floor']:.3g}); the second over the best one for quiet standing "
                     f"({result['stationary_floor']:.3g}, stationary). Learned policies' stationary costs are not "
-                    "computed (they are not linear).", ""]
+                    "computed (they are not linear). The loop at upright: per axis (AP / ML), the spectral radius "
+                    "of the linearised closed loop under the policy's gain at upright (a learned actor's by "
+                    "central differences); above 1 that axis's loop grows from upright, and the policy holds "
+                    "only by its nonlinearity, in a limit cycle or a drift, or falls.", ""]
 
 
 def main(argv: list[str]) -> int:
