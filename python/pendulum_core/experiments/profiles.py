@@ -12,7 +12,8 @@ v is at least as close as the best model. The values with support of at least 5%
 some plausible sample of the same people would fit as well: a paired bootstrap, in which the
 noise that the two models share (the target's) cancels. For a two-axis fit the target is its AP and
 ML profiles and the population table's measures together (Measured): the recordings' trials (or
-subjects) and the table's subjects are each resampled."""
+subjects) and the table's subjects are each resampled. A joint fit's conditions (eyes open and
+closed) and their Romberg quotients are scored together (Joint), the same subjects drawn for all."""
 
 from __future__ import annotations
 
