@@ -278,6 +278,9 @@ def test_evaluate_run_measures_a_known_policy_as_an_independent_computation(tmp_
     assert got["cost_vs_best_linear"] == pytest.approx(cost / floor, rel=1e-9)
     pd = linear.pd_policy(model, p, 1.3 * mgl, 0.3 * mgl)
     assert linear.episode_cost(model, pd, 4000, linear.reset_covariance(p)) >= floor
+    # Its loop at upright: the PD's own closed loop, from numpy's eigenvalues; a stable one.
+    radius = np.max(np.abs(np.linalg.eigvals(model.A + model.B @ np.atleast_2d(pd) @ model.C)))
+    assert got["upright_radius"] == pytest.approx(radius, rel=1e-6) and radius < 1 and "upright_radius_ml" not in got
     per_run = [_independent_measures(t.cop * 1e3, t.fs) for t in policy]
     for name in per_run[0]:
         assert got[name] == pytest.approx(np.mean([m[name] for m in per_run]), rel=1e-9), name

@@ -42,6 +42,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import _core
 from . import protocol, trainer
 from .sweep_spec import EVAL_DEFAULTS, Point, Sweep, SweepError, eval_protocol, label, load_sweep
 from .trainer import TrainerError, TrainerFailed, TrainerKilled, write_atomically
@@ -156,6 +157,13 @@ def evaluate_run(run_dir, *, actor: str = "last", **evaluation) -> dict[str, flo
             out["cost_vs_best_linear"] = ev.mean_cost / out["best_linear_cost"]
         except (ValueError, np.linalg.LinAlgError):  # a model the linear floor cannot handle: no ratio
             pass
+    # The policy's loop at upright on the linearised model, per axis: above 1 it grows from upright,
+    # and the policy holds only by its nonlinearity (a limit cycle or a drift) or falls.
+    from ..model.linear import axis_spectral_radii, policy_gain
+
+    for axis, radius in enumerate(axis_spectral_radii(run.params, policy_gain(run.actor.forward,
+                                                                              run.params.observation_dim))):
+        out[_core.axis_name("upright_radius", axis)] = radius
     table = spec.reference()
     values = ev.sway.values if ev.sway else {}
     rows = protocol.compare_to_people(ev, table)
@@ -179,7 +187,9 @@ def measure_labels(evaluation: dict | None = None) -> tuple[dict, dict]:
               "best_linear_cost": "best static linear policy's cost over the runs (linearised)",
               "cost_vs_best_linear": "cost / best static linear policy",
               "cop_f50_full_band_hz": "raw COP F50, 0-50 Hz (Hz)", "com_rms_mm": "COM RMS (mm)",
-              "n_within": "measures within people's range"}
+              "n_within": "measures within people's range",
+              "upright_radius": "AP loop at upright: spectral radius (linearised)",
+              "upright_radius_ml": "ML loop at upright: spectral radius (linearised)"}
     labels.update({k: f"{label} ({unit})" for k, (label, unit, _, _) in MEASURES.items()})
     table = eval_protocol({**EVAL_DEFAULTS, **(evaluation or {})}).reference()
     healthy = {k: (r.p5, r.p95) for k, r in table.ranges.items() if r.n_subjects >= 2}
