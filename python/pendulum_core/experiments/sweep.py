@@ -157,12 +157,9 @@ def evaluate_run(run_dir, *, actor: str = "last", **evaluation) -> dict[str, flo
             out["cost_vs_best_linear"] = ev.mean_cost / out["best_linear_cost"]
         except (ValueError, np.linalg.LinAlgError):  # a model the linear floor cannot handle: no ratio
             pass
-    # The policy's loop at upright on the linearised model, per axis: above 1 it grows from upright,
-    # and the policy holds only by its nonlinearity (a limit cycle or a drift) or falls.
-    from ..model.linear import axis_spectral_radii, policy_gain
+    from ..model.linear import upright_radii  # the policy's loop at upright, per axis
 
-    for axis, radius in enumerate(axis_spectral_radii(run.params, policy_gain(run.actor.forward,
-                                                                              run.params.observation_dim))):
+    for axis, radius in enumerate(upright_radii(run.params, run.actor)):
         out[_core.axis_name("upright_radius", axis)] = radius
     table = spec.reference()
     values = ev.sway.values if ev.sway else {}

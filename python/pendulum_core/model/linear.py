@@ -285,6 +285,13 @@ def axis_spectral_radii(p: _core.Params, K) -> list[float]:
     return radii
 
 
+def upright_radii(p: _core.Params, actor) -> list[float]:
+    """Per axis, the spectral radius of the loop under a policy's gain at upright (policy_gain of
+    actor.forward): above 1 the policy holds only by its nonlinearity, in a limit cycle or a
+    drift, or falls."""
+    return axis_spectral_radii(p, policy_gain(actor.forward, p.observation_dim))
+
+
 def stationary_cost(model: LinearModel, K) -> float:
     """The cost per step of a = K y in the stationary state; inf if the closed loop is unstable."""
     A_K = closed_loop(model, K)

@@ -91,11 +91,8 @@ def floors(config: dict, spec: protocol.Protocol, run_dirs=(), actor: str = "bes
             raise ValueError(f"{d}: its model's observation is not the config's ({run.params.observation_dim} "
                              f"against {p.observation_dim} entries)")
         log(f"simulating {d}")
-        # The actor near upright is the linear policy of its gain there: an axis whose loop with
-        # that gain grows from upright holds only by the actor's nonlinearity, or falls.
-        gain = linear.policy_gain(run.actor.forward, run.params.observation_dim)
         rows[f"learned: {pathlib.Path(d).name}"] = {**measure(run.params, run.actor, spec),
-                                                    "upright_radius": linear.axis_spectral_radii(run.params, gain)}
+                                                    "upright_radius": linear.upright_radii(run.params, run.actor)}
     for row in rows.values():
         if "cost" in row:
             row["cost_vs_best_static"] = row["cost"] / best.cost
