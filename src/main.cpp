@@ -116,6 +116,7 @@ int main(int argc, char** argv) {
     } else {
       if (config_path.empty()) return usage_error("give --config FILE, --resume RUN_DIR or --dump-config");
       config = trainer::load_config(config_path, overrides);
+      trainer::validate_for_training(config);
       if (!run_dir.empty()) config.output.run_dir = run_dir;
       options.run_dir = config.output.run_dir;
       const fs::path dir(options.run_dir);

@@ -113,6 +113,20 @@ Agent::Agent(const Config& config, int obs_dim)
   critic_opt_ = std::make_unique<FusedAdam>(critic_params_, cfg_.critic_lr, cfg_.critic_weight_decay);
 }
 
+void Agent::start_linear(const std::vector<double>& gain, int model_obs_dim) {
+  if (gain.size() != static_cast<std::size_t>(action_dim_) * model_obs_dim) {
+    throw std::invalid_argument("train.init_gain has " + std::to_string(gain.size()) + " entries; this model needs " +
+                                std::to_string(action_dim_) + " x " + std::to_string(model_obs_dim) +
+                                " (actions x observation entries, row-major)");
+  }
+  Eigen::MatrixXd k = Eigen::MatrixXd::Zero(action_dim_, actor_dim_);
+  for (int a = 0; a < action_dim_; ++a) {
+    for (int i = 0; i < model_obs_dim; ++i) k(a, i) = gain[static_cast<std::size_t>(a) * model_obs_dim + i];
+  }
+  actor_->embed_linear(k);
+  copy_into(online_params_, target_params_);
+}
+
 torch::Tensor Agent::critic_value(MlpNet& critic, const torch::Tensor& obs, const torch::Tensor& action) {
   return critic->forward(torch::cat({obs, action}, 1));
 }
@@ -152,7 +166,8 @@ double Agent::actor_gradients(const pendulum::TransitionBatch& b, pendulum::Rng&
   return how == Backprop::hand_derived ? actor_gradients_hand(b) : actor_gradients_autograd(b);
 }
 
-UpdateStats Agent::update(const pendulum::TransitionBatch& b, pendulum::Rng& rng, std::vector<double>* td_abs) {
+UpdateStats Agent::update(const pendulum::TransitionBatch& b, pendulum::Rng& rng, std::vector<double>* td_abs,
+                          bool update_actor) {
   UpdateStats stats;
   stats.critic_loss = critic_gradients(b, rng, backprop_, td_abs);
   if (cfg_.grad_clip > 0) clip_grad_norm(critic_grads_, cfg_.grad_clip);
@@ -163,7 +178,9 @@ UpdateStats Agent::update(const pendulum::TransitionBatch& b, pendulum::Rng& rng
   critic_opt_->step(critic_grads_);
 
   ++updates_;
-  if (updates_ % (td3_ ? cfg_.policy_delay : 1) == 0) {
+  if (!update_actor) {
+    soft_update();
+  } else if (updates_ % (td3_ ? cfg_.policy_delay : 1) == 0) {
     stats.actor_loss = actor_gradients(b, rng, backprop_);
     if (cfg_.grad_clip > 0) clip_grad_norm(actor_grads_, cfg_.grad_clip);
     if (!std::isfinite(stats.actor_loss)) {

@@ -55,7 +55,9 @@ class Agent {
   int action_dim() const { return action_dim_; }  // 1, or 2 with the ML axis (env.ml_axis)
 
   // One gradient update from a mini-batch; writes |TD errors| into td_abs when given.
-  UpdateStats update(const pendulum::TransitionBatch& batch, pendulum::Rng& rng, std::vector<double>* td_abs);
+  // update_actor false: the critic (and the targets) only.
+  UpdateStats update(const pendulum::TransitionBatch& batch, pendulum::Rng& rng, std::vector<double>* td_abs,
+                     bool update_actor = true);
   // Scales both learning rates (the schedule's value at this point of training).
   void set_lr_factor(double f) {
     actor_opt_->set_lr_factor(f);
@@ -64,6 +66,10 @@ class Agent {
 
   // The actor as a core MLP: acting and evaluation run in Eigen, without torch.
   pendulum::Mlp export_actor() const { return actor_->to_core(); }
+  // Starts the actor (and its target) as the static linear policy action = gain * observation
+  // near upright (MlpNetImpl::embed_linear): gain row-major [action_dim, model_obs_dim], on the
+  // model's observation; the context's inputs get no gain.
+  void start_linear(const std::vector<double>& gain, int model_obs_dim);
   MlpNet& actor() { return actor_; }
 
   // The losses at the current parameters; their gradients land in critic_grads() and

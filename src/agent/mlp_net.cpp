@@ -1,5 +1,8 @@
 #include "agent/mlp_net.hpp"
 
+#include <cmath>
+#include <stdexcept>
+
 namespace trainer {
 namespace {
 
@@ -90,6 +93,51 @@ torch::Tensor MlpNetImpl::body(torch::Tensor x) {
   }
   x = linears.back()->forward(x);
   return tanh_output ? torch::tanh(x) : x;
+}
+
+void MlpNetImpl::embed_linear(const Eigen::MatrixXd& gain) {
+  const auto out = linears.back()->weight.size(0), in = linears.front()->weight.size(1);
+  const bool identity_branch = activation == pendulum::Activation::relu || activation == pendulum::Activation::elu ||
+                               activation == pendulum::Activation::leaky_relu;
+  if (!odd || !tanh_output || !layer_norms.empty() || !batch_norms.empty() || !identity_branch) {
+    throw std::invalid_argument(
+        "a linear initial policy needs an odd actor (agent.odd_actor), no normalisation (agent.normalization none) "
+        "and relu, elu or leaky_relu (agent.activation)");
+  }
+  if (gain.rows() != out || gain.cols() != in) {
+    throw std::invalid_argument("the linear initial policy's gain is " + std::to_string(gain.rows()) + " x " +
+                                std::to_string(gain.cols()) + ", the actor's output and input are " +
+                                std::to_string(out) + " x " + std::to_string(in));
+  }
+  for (std::size_t j = 0; j + 1 < linears.size(); ++j) {
+    if (linears[j]->weight.size(0) < out) {
+      throw std::invalid_argument("a linear initial policy needs every hidden layer at least as wide as the actions");
+    }
+  }
+  torch::NoGradGuard no_grad;
+  const auto scale = input_scale.accessor<float, 1>();
+  for (std::int64_t a = 0; a < out; ++a) {
+    // Unit a of the first layer: relu(gain_a . x), on the scaled input.
+    auto first = linears.front()->weight[a];
+    for (std::int64_t i = 0; i < in; ++i) first[i] = static_cast<float>(gain(a, i) / scale[i]);
+    linears.front()->bias[a] = 0.0f;
+    for (std::size_t j = 1; j + 1 < linears.size(); ++j) {  // then passed on unchanged
+      linears[j]->weight[a].zero_();
+      linears[j]->weight[a][a] = 1.0f;
+      linears[j]->bias[a] = 0.0f;
+    }
+  }
+  // Through L hidden layers the carried unit's slope is 1 right of 0 and s^L left of it (s the
+  // activation's slope there: relu 0, leaky relu 0.01, elu 1), so the odd part of
+  // tanh(c h(g x)) has slope c (1 + s^L) / 2 g at 0: c = 2 / (1 + s^L) makes it g. With relu
+  // the odd part is tanh(2 g x) / 2 everywhere.
+  const double left_slope = activation == pendulum::Activation::relu ? 0.0
+                            : activation == pendulum::Activation::elu ? 1.0
+                                                                      : 0.01;
+  const double c = 2.0 / (1.0 + std::pow(left_slope, static_cast<double>(linears.size() - 1)));
+  linears.back()->weight.zero_();
+  linears.back()->bias.zero_();
+  for (std::int64_t a = 0; a < out; ++a) linears.back()->weight[a][a] = static_cast<float>(c);
 }
 
 pendulum::Mlp MlpNetImpl::to_core() const {

@@ -23,6 +23,14 @@ class MlpNetImpl : public torch::nn::Module {
   // The same function as a core MLP (eval-mode batch norm folded into the affine maps).
   pendulum::Mlp to_core() const;
 
+  // Makes the network start as the static linear policy u = gain * x near x = 0 (gain [out, in]
+  // on the unscaled input): hidden unit j of every layer carries output j's linear map through
+  // the activation's identity branch, and every other unit's output weight is zero, so the rest
+  // of the network starts silent and learns from there. With relu the odd network is then
+  // exactly tanh(2 gain x) / 2; with elu or leaky relu its slope at 0 is gain. Needs odd,
+  // tanh_output, no normalisation, relu/elu/leaky_relu and hidden widths of at least out.
+  void embed_linear(const Eigen::MatrixXd& gain);
+
   std::vector<torch::nn::Linear> linears;
   std::vector<torch::nn::LayerNorm> layer_norms;
   std::vector<torch::nn::BatchNorm1d> batch_norms;

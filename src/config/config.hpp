@@ -30,6 +30,9 @@ std::string config_to_json(const Config& c);  // the full resolved config, prett
 // Throws ConfigError naming the first field outside its Rule, or the first broken rule that
 // relates two fields.
 void validate(const Config& c);
+// What only a training run needs, beyond validate: an init_gain where init_policy asks for one
+// (a --dump-config of such a config is how the launch learns that it must compute it).
+void validate_for_training(const Config& c);
 // The validated context of c (empty when c.context is).
 pendulum::Context make_context(const Config& c);
 

@@ -68,6 +68,7 @@ struct TrainConfig {
   std::int64_t total_steps = 30000;
   std::int64_t learning_starts = 1000;
   std::string random_phase = "uniform";
+  std::int64_t actor_starts = 0;
   int train_freq = 1;
   int gradient_steps = 1;
   std::int64_t eval_every = 2500;
@@ -76,6 +77,10 @@ struct TrainConfig {
   std::int64_t eval_seed = 1000000;
   // A cost per step that evaluations are also given as a multiple of (0: none).
   double cost_floor = 0.0;
+  // The actor's start: random, or best_static (the linearised model's best static linear policy,
+  // init_gain, which the Python launch computes).
+  std::string init_policy = "random";
+  std::vector<double> init_gain;
   // The classical reference controller's gains per axis, m g l units (reference_kp, ..., reference_kp_ml, ...).
   std::array<pendulum::AxisGains, pendulum::kMaxAxes> reference = {pendulum::AxisGains{1.3, 0.3, 0.0},
                                                                    pendulum::AxisGains{1.3, 0.3, 0.0}};
@@ -239,6 +244,9 @@ void for_each_train_field(F&& f) {
   // the exploration noise, for objectives whose cost on the command's change (env.w_rate)
   // uniform actions would swamp.
   f("random_phase", &TrainConfig::random_phase, "the random phase's actions", Rule{"uniform", "policy_noise"});
+  f("actor_starts", &TrainConfig::actor_starts,
+    "env steps before the actor's first update: until then only the critic learns, of the initial actor, steps",
+    steps);
   f("train_freq", &TrainConfig::train_freq, "env steps between update rounds, steps", Rule{Range{1, 1e6}});
   f("gradient_steps", &TrainConfig::gradient_steps, "updates per round, updates", Rule{Range{0, 1000}});
   f("eval_every", &TrainConfig::eval_every, "env steps between evaluations, steps", Rule{Range{1, 1e10}});
@@ -251,6 +259,14 @@ void for_each_train_field(F&& f) {
     "cost per step that evaluations are also given as a multiple of, 0 for none (python -m pendulum_core train "
     "fills in the linearised model's best static linear policy over eval_seconds), 1",
     Rule{Range{0.0, 1e6}});
+  f("init_policy", &TrainConfig::init_policy,
+    "the actor's start: random, or best_static, the linearised model's best static linear policy of the "
+    "observation over eval_seconds (init_gain, which python -m pendulum_core train fills in)",
+    Rule{"random", "best_static"});
+  f("init_gain", &TrainConfig::init_gain,
+    "with init_policy best_static, that policy's gain: action per observation entry, row-major [actions, "
+    "observation entries]; empty otherwise",
+    any);
   for (int axis = 0; axis < pendulum::kMaxAxes; ++axis) {
     for (std::size_t i = 0; i < std::size(kReferenceGains); ++i) {
       const pendulum::SpelledText& text = kReferenceGainTexts[i][axis];

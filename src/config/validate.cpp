@@ -90,7 +90,20 @@ void validate(const Config& c) {
   require(a.buffer_size >= a.batch_size, "agent.buffer_size", ">= agent.batch_size");
   require(!(a.critic_state && c.env.ml_axis), "agent.critic_state",
           "off with env.ml_axis (the privileged state is the AP axis's only)");
+  const TrainConfig& t = c.train;
+  const std::size_t gain_size = static_cast<std::size_t>(c.env.action_dim()) * c.env.observation_dim();
+  require(t.init_gain.empty() || t.init_policy == "best_static", "train.init_gain",
+          "empty unless train.init_policy is best_static");
+  require(t.init_gain.empty() || t.init_gain.size() == gain_size, "train.init_gain",
+          "empty or " + std::to_string(gain_size) + " entries (actions x observation entries), got " +
+              std::to_string(t.init_gain.size()));
   make_context(c);
+}
+
+void validate_for_training(const Config& c) {
+  require(c.train.init_policy != "best_static" || !c.train.init_gain.empty(), "train.init_gain",
+          "given with train.init_policy best_static: python -m pendulum_core train computes it (the linearised "
+          "model's best static linear policy)");
 }
 
 pendulum::Context make_context(const Config& c) {

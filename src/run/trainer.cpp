@@ -51,7 +51,9 @@ class Trainer {
         explore_rng_(static_cast<std::uint64_t>(c.train.seed) * 0x9E3779B97F4A7C15ULL + 1),
         replay_rng_(static_cast<std::uint64_t>(c.train.seed) * 0x9E3779B97F4A7C15ULL + 2),
         noise_(c.agent),
-        obs_(with_context(env_.observation())) {}
+        obs_(with_context(env_.observation())) {
+    if (!c.train.init_gain.empty()) agent_.start_linear(c.train.init_gain, c.env.observation_dim());
+  }
 
   int run() {
     const bool resumed = opt_.resume && fs::exists(dir_ / "checkpoint.pt");
@@ -209,7 +211,7 @@ class Trainer {
       agent_.set_lr_factor(1.0 - static_cast<double>(step_) / static_cast<double>(cfg_.train.total_steps));
     }
     replay_.sample(a.batch_size, step_, cfg_.train.total_steps, replay_rng_, batch_);
-    const UpdateStats s = agent_.update(batch_, replay_rng_, replay_.td_errors());
+    const UpdateStats s = agent_.update(batch_, replay_rng_, replay_.td_errors(), step_ > cfg_.train.actor_starts);
     replay_.reprioritize(batch_);
     critic_loss_sum_ += s.critic_loss;
     ++critic_loss_count_;

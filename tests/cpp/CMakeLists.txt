@@ -33,7 +33,7 @@ if(PENDULUM_BUILD_TRAINER)
   catch_discover_tests(trainer_config_tests)
 
   # libtorch against the core's Eigen MLP; hand-derived gradients; checkpoints.
-  add_executable(trainer_torch_tests test_main.cpp test_actor_export.cpp test_backprop.cpp test_checkpoint.cpp)
+  add_executable(trainer_torch_tests test_main.cpp test_actor_export.cpp test_backprop.cpp test_linear_start.cpp test_checkpoint.cpp)
   target_link_libraries(trainer_torch_tests PRIVATE trainer_torch Catch2::Catch2)
   set_target_properties(trainer_torch_tests PROPERTIES BUILD_RPATH "${PENDULUM_TORCH_RPATH}")
   catch_discover_tests(trainer_torch_tests)

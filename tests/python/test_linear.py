@@ -184,6 +184,63 @@ def test_the_cost_gradient_is_the_finite_difference_of_the_cost(w_rate):
         assert g[i] == pytest.approx(fd, rel=3e-3)
 
 
+@pytest.mark.parametrize("w_rate", [0.0, 20.0])
+def test_the_policy_gradient_is_the_finite_difference_of_the_critics_value_with_the_states_held(w_rate):
+    """policy_gradient against a direct reading of its definition: with the states X held at
+    their stationary law S under K and the critic Q_K exact, E Q_K(X, K' C X) = tr(Q_K' S)
+    + gamma tr(P (A + B K' C) S (A + B K' C)') + gamma tr(P G G'), differenced in K' at K. At
+    gamma = 1 it is the exact gradient of the stationary cost."""
+    from scipy import linalg as sla
+
+    p, model, K = _fitted_pd(w_omega=0.045, w_tau=0.123, w_rate=w_rate, observe_efference=True)
+    K = K + np.r_[0.0, 0.0, np.linspace(-0.01, 0.01, K.size - 2)]
+    _, exact = linear.cost_and_gradient(model, K)
+    assert np.allclose(linear.policy_gradient(model, K, 1.0), exact, rtol=1e-9, atol=1e-12 * np.abs(exact).max())
+    gamma = 0.98
+    A_K = model.A + model.B @ K.reshape(1, -1) @ model.C
+    S = sla.solve_discrete_lyapunov(A_K, model.G @ model.G.T)
+    KC = K.reshape(1, -1) @ model.C
+    Q_K = model.Q + KC.T @ model.R @ KC + model.N @ KC + (model.N @ KC).T
+    P = sla.solve_discrete_lyapunov(np.sqrt(gamma) * A_K.T, Q_K)
+
+    def value(K2):  # E Q_K(X, K2 C X), X ~ N(0, S)
+        K2C = K2.reshape(1, -1) @ model.C
+        cost = model.Q + K2C.T @ model.R @ K2C + model.N @ K2C + (model.N @ K2C).T
+        A2 = model.A + model.B @ K2C
+        return np.trace(cost @ S) + gamma * np.trace(P @ A2 @ S @ A2.T)
+
+    g = linear.policy_gradient(model, K, gamma)
+    for i in (0, 1, 5, K.size - 1):
+        h = 1e-4 * max(abs(K[i]), 1e-2)
+        up, down = K.copy(), K.copy()
+        up[i] += h
+        down[i] -= h
+        assert g[i] == pytest.approx((value(up) - value(down)) / (2 * h), rel=1e-5)
+    assert not np.allclose(g, exact, rtol=1e-2)  # discounting changes it
+
+
+def test_an_exact_critic_descends_to_the_best_static_policy_at_gamma_1():
+    """exact_critic_policy at gamma 1 follows the exact gradient of the stationary cost. From the
+    fitted PD its entries that start at zero stay zero, so it finds the best PD; with every
+    entry nonzero it comes within 5% of the best static policy that BFGS finds; from that policy
+    it goes no higher (the flow finds the flat valley's floor a little lower). Discounted, it stops where its own policy
+    gradient vanishes, above the undiscounted floor."""
+    p, model, K = _fitted_pd(w_omega=0.045, w_tau=0.123, observe_efference=True)
+    best = linear.best_static_policy(p)
+    assert linear.stationary_cost(model, K) > 3 * best.cost
+    pd = linear.exact_critic_policy(model, K, 1.0, tol=1e-6, max_iterations=5000)  # kp and kd only
+    assert np.all(pd.K.ravel()[2:] == 0)
+    assert pd.cost == pytest.approx(linear.best_pd_policy(p).cost, rel=0.01)
+    full = linear.exact_critic_policy(model, K + np.r_[0.0, 0.0, np.full(K.size - 2, -0.01)], 1.0, tol=1e-6,
+                                      max_iterations=5000)
+    assert full.cost == pytest.approx(best.cost, rel=0.05)
+    stop = linear.exact_critic_policy(model, best.K, 1.0)
+    assert 0.99 * best.cost <= stop.cost <= best.cost * (1 + 1e-9)
+    discounted = linear.exact_critic_policy(model, best.K, 0.98)
+    g = linear.policy_gradient(model, discounted.K, 0.98)
+    assert np.linalg.norm(g * np.abs(best.K)) / best.cost < 1e-3 and discounted.cost > best.cost
+
+
 @pytest.mark.parametrize("steps", [None, 6000])
 def test_the_best_policies_are_ordered_and_the_best_static_one_is_a_local_optimum(steps):
     """best static linear policy <= best PD <= the fitted PD, on the default's objective, for quiet
@@ -266,6 +323,8 @@ def test_the_floors_study_sets_each_controller_against_the_floor_of_its_runs(tmp
                                                   "best static linear policy", "best PD", "classical reference")]
     assert stationary[:2] == sorted(stationary[:2]) and stationary[1] < result["stationary_floor"] <= stationary[2]
     assert rows["best PD"]["analytic"] >= result["floor"] and rows["classical reference"]["analytic"] >= result["floor"]
+    exact = rows["an exact critic's stop at gamma 0.98, from the best static linear policy"]
+    assert exact["analytic"] >= result["floor"] * (1 - 1e-6)  # a static policy too: at or above the floor
     with pytest.raises(ValueError, match="no torque cost"):
         floors.floors({"env": {}}, spec)
     assert floors.main(["--config", str(pathlib.Path(__file__).parents[2] / "configs" / "default.json"),

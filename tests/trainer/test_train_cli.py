@@ -393,3 +393,43 @@ def test_the_random_phase_can_act_with_the_initial_policy_and_its_noise(train_ex
     assert per_step["uniform"] == pytest.approx(-w_rate * 2 / 3, rel=0.15)
     assert -0.01 * w_rate < per_step["policy_noise"] < 0
     assert json.loads(run(train_exe, "--dump-config").stdout)["train"]["random_phase"] == "uniform"
+
+
+def test_the_actor_can_start_as_the_best_static_linear_policy(train_exe, tmp_path):
+    """train.init_policy best_static: python -m pendulum_core train fills in train.init_gain, the
+    linearised model's best static linear policy (model.linear.runs_optimum); the exported actor's
+    gain at upright is that gain, and until train.actor_starts only the critic learns, so every
+    evaluation before it runs that policy: the core's simulation of the linear controller on the
+    evaluation's seeds costs the same. The trainer refuses best_static without a gain, and a gain
+    without best_static."""
+    import sys
+
+    from pendulum_core.model import linear
+    from pendulum_core.model.params import params_from_dict
+
+    cfg = write_config(tmp_path / "cfg.json", {"env": {"w_tau": 0.1, "observe_efference": True},
+                                               "train": {"init_policy": "best_static", "actor_starts": 2000}})
+    run_dir = tmp_path / "run"
+    r = subprocess.run([sys.executable, "-m", "pendulum_core", "train", "--config", cfg, "--run-dir", run_dir],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert "initial policy: the best static linear policy" in r.stderr
+    config = json.loads((run_dir / "config.json").read_text())
+    p = params_from_dict(config["env"])
+    K = np.atleast_2d(linear.runs_optimum(p, 10.0).K)
+    assert np.allclose(config["train"]["init_gain"], K.ravel(), rtol=1e-12)
+    evals = [e for e in records(run_dir) if e["type"] == "eval"]
+    before = [e for e in evals if e["step"] <= 2000]
+    assert len(before) == 2 and before[0]["mean_cost"] == before[1]["mean_cost"]
+    simulated = [pc.simulate(p, policy=linear.static_controller(K), duration=10.0, seed=1000000 + i)
+                 for i in range(2)]
+    cost = np.mean(np.concatenate([-t.reward for t in simulated]))
+    assert before[0]["mean_cost"] == pytest.approx(cost, rel=0.01)
+    actor = pc.load_mlp(str(run_dir / "actor_best.txt"))
+    assert np.allclose(linear.policy_gain(actor.forward, p.observation_dim), K, rtol=1e-4, atol=1e-7)
+
+    refused = run(train_exe, "--config", cfg, "--run-dir", tmp_path / "direct")
+    assert refused.returncode == 2 and "train.init_gain" in refused.stderr and not (tmp_path / "direct").exists()
+    stray = write_config(tmp_path / "stray.json", {"train": {"init_gain": [0.0] * p.observation_dim}})
+    refused = run(train_exe, "--config", stray, "--run-dir", tmp_path / "stray")
+    assert refused.returncode == 2 and "train.init_policy" in refused.stderr

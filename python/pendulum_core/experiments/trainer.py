@@ -87,10 +87,45 @@ def cost_floor(resolved: dict) -> float | None:
     env, t = resolved.get("env", {}), resolved.get("train", {})
     if t.get("cost_floor", 0) > 0 or not env.get("w_tau", 0) > 0:
         return None
-    from ..model.linear import runs_floor
+    return _optimum(resolved).cost
+
+
+def initial_gain(resolved: dict) -> list[float] | None:
+    """train.init_gain for a resolved config whose train.init_policy is best_static and that gives
+    none: that policy's gain, row-major [actions, observation entries]; None otherwise. Raises
+    ValueError where the linear floor does not exist (no torque cost)."""
+    t = resolved.get("train", {})
+    if t.get("init_policy", "random") != "best_static" or t.get("init_gain"):
+        return None
+    if not resolved.get("env", {}).get("w_tau", 0) > 0:
+        raise ValueError("train.init_policy best_static needs a torque cost (env.w_tau > 0): without one the "
+                         "linear model's best gains grow without bound")
+    return [float(k) for k in np.atleast_2d(_optimum(resolved).K).ravel()]
+
+
+def _optimum(resolved: dict):
+    from ..model.linear import runs_optimum
     from ..model.params import params_from_dict
 
-    return runs_floor(params_from_dict(env), t.get("eval_seconds", 60.0))
+    return runs_optimum(params_from_dict(resolved["env"]), resolved.get("train", {}).get("eval_seconds", 60.0))
+
+
+def launch_overrides(resolved: dict, *, floor: bool = True) -> dict:
+    """What the launch adds to a resolved config: train.cost_floor (cost_floor; with `floor`), and
+    train.init_gain where train.init_policy asks for it (initial_gain). A floor that cannot be
+    computed is left out, as the model still trains; a start that cannot be computed raises
+    ValueError, as the run would not be the one asked for."""
+    out = {}
+    gain = initial_gain(resolved)
+    if gain is not None:
+        out["train.init_gain"] = gain
+    try:
+        value = cost_floor(resolved) if floor else None
+    except ValueError:  # numpy's LinAlgError among them
+        value = None
+    if value is not None:
+        out["train.cost_floor"] = value
+    return out
 
 
 def train(config, run_dir, *, overrides: dict | None = None, train=None, overwrite: bool = False,
@@ -104,13 +139,16 @@ def train(config, run_dir, *, overrides: dict | None = None, train=None, overwri
     run_path = pathlib.Path(run_dir)
     if isinstance(config, dict):
         config = write_config(config, run_path.with_name(run_path.name + ".json"))
-    if floor:
+    try:
+        resolved = resolve(config, overrides, train=train)
+    except (TrainerError, TrainerFailed):
+        resolved = None  # the launch itself says what is wrong
+    if resolved is not None:
         try:
-            value = cost_floor(resolve(config, overrides, train=train))
-        except (TrainerError, TrainerFailed, ValueError, np.linalg.LinAlgError):
-            value = None  # the launch itself says what is wrong; a model without a floor still trains
-        if value is not None:
-            overrides = {**(overrides or {}), "train.cost_floor": value}
+            added = launch_overrides(resolved, floor=floor)
+        except ValueError as e:
+            raise TrainerError(str(e)) from None
+        overrides = {**(overrides or {}), **added}
     cmd = [str(exe), *config_args(config, overrides), "--run-dir", str(run_path), *extra_args]
     if not progress:
         cmd += ["--set", "output.progress=false"]
@@ -141,21 +179,30 @@ def main(argv: list[str]) -> int:
         return 2
     argv = list(argv)
     own_floor = any(a.startswith("train.cost_floor=") for a in argv)  # the user's, 0 (none) included
-    if not own_floor and not any(a in argv for a in ("--dump-config", "--help", "-h", "--resume")):
+    if not any(a in argv for a in ("--dump-config", "--help", "-h", "--resume")):
         r = subprocess.run([str(exe), *argv, "--dump-config"], capture_output=True, text=True)
         if r.returncode == 0:  # otherwise the run itself says what is wrong
+            resolved = json.loads(r.stdout)
             t0 = time.perf_counter()
             try:
-                value = cost_floor(json.loads(r.stdout))
-            except (ValueError, np.linalg.LinAlgError) as e:  # a model the linear floor cannot handle still trains
-                print(f"cost floor: none ({e})", file=sys.stderr)
-                value = None
+                gain = initial_gain(resolved)
+                value = None if own_floor else cost_floor(resolved)
+            except (ValueError, np.linalg.LinAlgError) as e:
+                if resolved["train"].get("init_policy") == "best_static":
+                    print(f"error: {e}", file=sys.stderr)
+                    return 2
+                print(f"cost floor: none ({e})", file=sys.stderr)  # a model without a floor still trains
+                gain, value = None, None
             except KeyboardInterrupt:
                 return 130
             if value is not None:
                 print(f"cost floor: {value:.4g} per step, the linearised model's best static linear policy "
                       f"(computed in {time.perf_counter() - t0:.0f} s)", file=sys.stderr)
                 argv += ["--set", f"train.cost_floor={value!r}"]
+            if gain is not None:
+                print("initial policy: the best static linear policy, gain " +
+                      " ".join(f"{k:.4g}" for k in gain), file=sys.stderr)
+                argv += ["--set", f"train.init_gain={json.dumps(gain)}"]
     try:
         return subprocess.run([str(exe), *argv]).returncode
     except KeyboardInterrupt:  # the trainer has the same SIGINT, checkpoints and exits 130

@@ -370,6 +370,84 @@ def cost_and_gradient(model: LinearModel, K) -> tuple[float, np.ndarray]:
     return float(np.trace(Q_K @ S)), grad.reshape(shape)
 
 
+def run_covariance(model: LinearModel, K, steps: int, initial: np.ndarray) -> np.ndarray:
+    """The state's second moment averaged over the first `steps` steps of runs from a reset of
+    covariance `initial`: S + (X - A^T X A'^T) / steps (episode_cost's terms), the states an
+    evaluation (or a replay buffer of such runs) holds."""
+    A_K = closed_loop(model, K)
+    S = _lyapunov(A_K, model.G @ model.G.T)
+    X = _lyapunov(A_K, initial - S)
+    A_T = np.linalg.matrix_power(A_K, steps)
+    return S + (X - A_T @ X @ A_T.T) / steps
+
+
+def policy_gradient(model: LinearModel, K, gamma: float, *, steps: int | None = None,
+                    initial: np.ndarray | None = None) -> np.ndarray:
+    """The deterministic policy gradient of a = K y with an exact critic of the return discounted
+    by gamma per step (Silver et al. 2014): the gradient in K' at K' = K of E_X[Q_K(X, K' C X)],
+    the states X held at their law under K (stationary, or with `steps` and `initial` averaged
+    over runs from the reset, run_covariance), shaped as K. With Q_K(X, a) = c(X, a) + gamma E
+    V_K(X') and V_K(X) = X'P X, P = Q_K + gamma A_K' P A_K: 2 (R K C S C' + N' S C' + gamma B' P
+    A_K S C'). At gamma = 1 over stationary states it is cost_and_gradient's exact gradient; where
+    it vanishes, actor-critic learning with a perfect critic would stop. inf entries if the closed
+    loop is unstable."""
+    shape = np.shape(K)
+    K = _gain(model, K)
+    A_K = closed_loop(model, K)
+    if not _stable(A_K):
+        return np.full(shape, math.inf)
+    KC = K @ model.C
+    S = _lyapunov(A_K, model.G @ model.G.T) if steps is None else run_covariance(model, K, steps, initial)
+    P = _lyapunov(math.sqrt(gamma) * A_K.T, _policy_cost(model, KC))
+    grad = 2.0 * (model.R @ K @ model.C @ S @ model.C.T + model.N.T @ S @ model.C.T
+                  + gamma * model.B.T @ P @ A_K @ S @ model.C.T)
+    return grad.reshape(shape)
+
+
+def exact_critic_policy(model: LinearModel, K0, gamma: float, *, steps: int | None = None,
+                        initial: np.ndarray | None = None, rate: float = 1e-3, tol: float = 1e-3,
+                        max_iterations: int = 50000) -> Optimum:
+    """Where actor-critic learning with an exact critic of the gamma-discounted return stops, from
+    a stabilising linear policy K0: the flow K <- K - rate g |K0|^2 / J0 of policy_gradient g
+    over the policy's own states (stationary, or with `steps` and `initial` those of runs from
+    the reset), each entry's step scaled by its start's size (entries zero in K0 stay zero),
+    until |g |K0|| / J0 < tol. Its cost is the matching undiscounted one (stationary_cost, or
+    episode_cost): what discounting alone costs on the objective the floors measure. Raises
+    ValueError if the flow leaves the stable set."""
+    K0 = _gain(model, K0)
+
+    def cost(K):
+        return stationary_cost(model, K) if steps is None else episode_cost(model, K, steps, initial)
+
+    J0 = cost(K0)
+    if not math.isfinite(J0):
+        raise ValueError("exact_critic_policy: the starting policy does not stabilise the model")
+    scale = np.abs(K0)
+
+    def gradient(K):
+        g = policy_gradient(model, K, gamma, steps=steps, initial=initial)
+        return g, (float(np.linalg.norm(g * scale)) / J0 if np.all(np.isfinite(g)) else math.inf)
+
+    # The step grows by 1.2 while the gradient's norm falls, and halves (the step undone) when it
+    # does not: the flow's path, at far fewer Lyapunov solves than a fixed small step.
+    K = K0.copy()
+    g, norm = gradient(K)
+    for _ in range(max_iterations):
+        if norm < tol:
+            break
+        trial = K - rate * g * scale ** 2 / J0
+        g_trial, norm_trial = gradient(trial)
+        if norm_trial < norm:
+            K, g, norm, rate = trial, g_trial, norm_trial, rate * 1.2
+        else:
+            rate *= 0.5
+            if rate < 1e-12:
+                break
+    if not math.isfinite(norm):
+        raise ValueError(f"exact_critic_policy: the flow at gamma {gamma} left the stable set")
+    return Optimum(K, cost(K), norm)
+
+
 def static_controller(K) -> LinearController:
     """The policy a = K y as a controller that simulate runs (no state of its own)."""
     K = np.atleast_2d(np.asarray(K, dtype=float))
@@ -554,8 +632,10 @@ def lqg_controller(p: _core.Params) -> Lqg:
 
 
 # Starting PDs for the search, in units of m g l (kp) and m g l s (kd): the first that stabilises
-# the linear model is used.
-_START_GAINS = ((1.5, 0.5), (1.2, 0.3), (2.0, 0.7), (1.1, 0.2), (3.0, 1.0), (1.05, 0.1))
+# the linear model is used. The small ones last: an axis whose passive stiffness alone holds it
+# (above m g l) can be pushed over by the large ones through its delay.
+_START_GAINS = ((1.5, 0.5), (1.2, 0.3), (2.0, 0.7), (1.1, 0.2), (3.0, 1.0), (1.05, 0.1), (0.5, 0.2), (0.3, 0.1),
+                (0.0, 0.0))
 
 
 def best_static_policy(p: _core.Params, steps: int | None = None) -> Optimum:
@@ -606,12 +686,18 @@ def _best_pd_axis(p: _core.Params, steps: int | None) -> Optimum:
 
 
 @functools.lru_cache(maxsize=64)
-def _runs_floor(params_json: str, steps: int) -> float:
-    return best_static_policy(params_from_dict(json.loads(params_json)), steps=steps).cost
+def _runs_optimum(params_json: str, steps: int) -> Optimum:
+    return best_static_policy(params_from_dict(json.loads(params_json)), steps=steps)
+
+
+def runs_optimum(p: _core.Params, seconds: float) -> Optimum:
+    """The best static linear policy over runs of `seconds` from p's reset (remembered per model,
+    as a sweep asks it once per seed): its cost is the floor an evaluation is measured against,
+    its gain the start of an actor with train.init_policy best_static."""
+    return _runs_optimum(json.dumps(params_to_dict(p), sort_keys=True), int(round(seconds / p.dt)))
 
 
 def runs_floor(p: _core.Params, seconds: float) -> float:
-    """The best static linear policy's mean cost per step over runs of `seconds` from p's reset:
-    the floor that an evaluation's mean cost per step is measured against (remembered per model,
-    as a sweep asks it once per seed)."""
-    return _runs_floor(json.dumps(params_to_dict(p), sort_keys=True), int(round(seconds / p.dt)))
+    """runs_optimum's mean cost per step: the floor that an evaluation's mean cost per step is
+    measured against."""
+    return runs_optimum(p, seconds).cost

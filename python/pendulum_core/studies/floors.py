@@ -12,6 +12,9 @@ same runs (the floor that sweeps, reports and the trainer's log use), with its s
   the floor of any causal controller of the observation in quiet standing.
 - the best static linear policy of the observation, and the best PD on it.
 - the config's classical reference (train.reference_kp, ...), the PD fitted with the preset.
+- where actor-critic learning with an exact critic of the recipe's discounted return (agent.gamma)
+  over the runs' states stops, from the best static linear policy (model.linear.exact_critic_policy):
+  what the discount alone costs.
 - each run directory given: its actor (--actor best|last).
 - with --near-floor N: N random linear policies at 1.1x and 1.25x the floor (or
   --near-floor-ratios), simulated, and the range of each sway measure among them: how much the
@@ -85,6 +88,12 @@ def floors(config: dict, spec: protocol.Protocol, run_dirs=(), actor: str = "bes
                       **({} if stationary is None else {"stationary": stationary})}
         if gains.get(name) is not None:
             rows[name]["upright_radius"] = linear.axis_spectral_radii(p, gains[name])
+    gamma = float(config.get("agent", {}).get("gamma", 0.98))
+    log(f"following an exact critic's policy gradient at gamma {gamma:g} from the floor")
+    exact = linear.exact_critic_policy(model, best.K, gamma, steps=steps, initial=initial)
+    rows[f"an exact critic's stop at gamma {gamma:g}, from the best static linear policy"] = {
+        **measure(p, linear.static_controller(exact.K), spec), "analytic": exact.cost,
+        "stationary": linear.stationary_cost(model, exact.K), "upright_radius": linear.axis_spectral_radii(p, exact.K)}
     for d in run_dirs:
         run = load_run(d, actor)
         if run.params.axes != p.axes or run.params.observation_dim != p.observation_dim:
