@@ -245,7 +245,8 @@ void for_each_train_field(F&& f) {
   // uniform actions would swamp.
   f("random_phase", &TrainConfig::random_phase, "the random phase's actions", Rule{"uniform", "policy_noise"});
   f("actor_starts", &TrainConfig::actor_starts,
-    "env steps before the actor's first update: until then only the critic learns, of the initial actor, steps",
+    "env steps before the actor's first update (until then only the critic learns, the initial actor's values), "
+    "steps",
     steps);
   f("train_freq", &TrainConfig::train_freq, "env steps between update rounds, steps", Rule{Range{1, 1e6}});
   f("gradient_steps", &TrainConfig::gradient_steps, "updates per round, updates", Rule{Range{0, 1000}});

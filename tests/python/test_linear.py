@@ -425,3 +425,19 @@ def test_a_policys_gain_at_upright_and_each_axis_loop_against_the_whole_closed_l
     ap, ml = linear.axis_spectral_radii(p, pushed)
     assert ap == pytest.approx(radii[0], rel=1e-12) and ml > 1  # ML torque with the lean: ML grows, AP as before
     assert linear.stationary_cost(model, pushed) == float("inf")
+
+
+def test_a_rigid_axis_that_stands_passively_still_gets_a_floor():
+    """parkinson's ML axis (passive stiffness 2.3 m g h) is pushed over through its delay by every
+    large starting PD of the floor's search; the search's small ones (down to no gain) still give
+    it a floor, at or below the zero command's cost."""
+    p = pc.make_params(preset="parkinson", w_omega=0.045, w_tau=0.123, observe_efference=True)
+    ml = linear.axis_params(p)[1]
+    assert ml.stiffness > ml.mass * ml.gravity * ml.length  # stands with no command at all
+    model = linear.linearise(ml)
+    mgl = ml.mass * ml.gravity * ml.length
+    assert all(not np.isfinite(linear.stationary_cost(model, linear.pd_policy(model, ml, kp * mgl, kd * mgl)))
+               for kp, kd in linear._START_GAINS[:6])
+    best = linear.best_static_policy(ml)
+    assert np.isfinite(best.cost) and best.cost <= linear.stationary_cost(model, np.zeros(len(model.observation)))
+    assert np.isfinite(linear.best_static_policy(p, steps=6000).cost)

@@ -408,12 +408,13 @@ def exact_critic_policy(model: LinearModel, K0, gamma: float, *, steps: int | No
                         initial: np.ndarray | None = None, rate: float = 1e-3, tol: float = 1e-3,
                         max_iterations: int = 50000) -> Optimum:
     """Where actor-critic learning with an exact critic of the gamma-discounted return stops, from
-    a stabilising linear policy K0: the flow K <- K - rate g |K0|^2 / J0 of policy_gradient g
-    over the policy's own states (stationary, or with `steps` and `initial` those of runs from
-    the reset), each entry's step scaled by its start's size (entries zero in K0 stay zero),
-    until |g |K0|| / J0 < tol. Its cost is the matching undiscounted one (stationary_cost, or
-    episode_cost): what discounting alone costs on the objective the floors measure. Raises
-    ValueError if the flow leaves the stable set."""
+    a stabilising linear policy K0: steps K <- K - rate g |K0|^2 / J0 along policy_gradient g over
+    the policy's own states (stationary, or with `steps` and `initial` those of runs from the
+    reset), each entry's step scaled by its start's size (entries zero in K0 stay zero), until
+    |g |K0|| / J0 < tol. Its cost is the matching undiscounted one (stationary_cost, or
+    episode_cost): what discounting alone costs on the objective the floors measure. A step that
+    would leave the stable set is undone, as every step that does not lower |g|. Raises
+    ValueError if K0 does not stabilise the model."""
     K0 = _gain(model, K0)
 
     def cost(K):
@@ -443,8 +444,6 @@ def exact_critic_policy(model: LinearModel, K0, gamma: float, *, steps: int | No
             rate *= 0.5
             if rate < 1e-12:
                 break
-    if not math.isfinite(norm):
-        raise ValueError(f"exact_critic_policy: the flow at gamma {gamma} left the stable set")
     return Optimum(K, cost(K), norm)
 
 
