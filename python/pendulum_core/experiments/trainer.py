@@ -110,19 +110,22 @@ def _optimum(resolved: dict):
     return runs_optimum(params_from_dict(resolved["env"]), resolved.get("train", {}).get("eval_seconds", 60.0))
 
 
-def launch_overrides(resolved: dict, *, floor: bool = True) -> dict:
+def launch_overrides(resolved: dict, *, floor: bool = True, no_floor=None) -> dict:
     """What the launch adds to a resolved config: train.cost_floor (cost_floor; with `floor`), and
     train.init_gain where train.init_policy asks for it (initial_gain). A floor that cannot be
-    computed is left out, as the model still trains; a start that cannot be computed raises
-    ValueError, as the run would not be the one asked for."""
+    computed is left out, as the model still trains (`no_floor`, if given, is called with the
+    reason); a start that cannot be computed raises ValueError, as the run would not be the one
+    asked for."""
     out = {}
     gain = initial_gain(resolved)
     if gain is not None:
         out["train.init_gain"] = gain
     try:
         value = cost_floor(resolved) if floor else None
-    except ValueError:  # numpy's LinAlgError among them
+    except ValueError as e:  # numpy's LinAlgError among them
         value = None
+        if no_floor is not None:
+            no_floor(e)
     if value is not None:
         out["train.cost_floor"] = value
     return out
@@ -182,27 +185,22 @@ def main(argv: list[str]) -> int:
     if not any(a in argv for a in ("--dump-config", "--help", "-h", "--resume")):
         r = subprocess.run([str(exe), *argv, "--dump-config"], capture_output=True, text=True)
         if r.returncode == 0:  # otherwise the run itself says what is wrong
-            resolved = json.loads(r.stdout)
             t0 = time.perf_counter()
             try:
-                gain = initial_gain(resolved)
-                value = None if own_floor else cost_floor(resolved)
-            except (ValueError, np.linalg.LinAlgError) as e:
-                if resolved["train"].get("init_policy") == "best_static":
-                    print(f"error: {e}", file=sys.stderr)
-                    return 2
-                print(f"cost floor: none ({e})", file=sys.stderr)  # a model without a floor still trains
-                gain, value = None, None
+                added = launch_overrides(json.loads(r.stdout), floor=not own_floor,
+                                         no_floor=lambda e: print(f"cost floor: none ({e})", file=sys.stderr))
+            except ValueError as e:  # the start asked for cannot be computed
+                print(f"error: {e}", file=sys.stderr)
+                return 2
             except KeyboardInterrupt:
                 return 130
-            if value is not None:
-                print(f"cost floor: {value:.4g} per step, the linearised model's best static linear policy "
-                      f"(computed in {time.perf_counter() - t0:.0f} s)", file=sys.stderr)
-                argv += ["--set", f"train.cost_floor={value!r}"]
-            if gain is not None:
+            if "train.cost_floor" in added:
+                print(f"cost floor: {added['train.cost_floor']:.4g} per step, the linearised model's best static "
+                      f"linear policy (computed in {time.perf_counter() - t0:.0f} s)", file=sys.stderr)
+            if "train.init_gain" in added:
                 print("initial policy: the best static linear policy, gain " +
-                      " ".join(f"{k:.4g}" for k in gain), file=sys.stderr)
-                argv += ["--set", f"train.init_gain={json.dumps(gain)}"]
+                      " ".join(f"{k:.4g}" for k in added["train.init_gain"]), file=sys.stderr)
+            argv += [a for key, value in added.items() for a in ("--set", f"{key}={json.dumps(value)}")]
     try:
         return subprocess.run([str(exe), *argv]).returncode
     except KeyboardInterrupt:  # the trainer has the same SIGINT, checkpoints and exits 130
