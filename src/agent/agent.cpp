@@ -40,7 +40,7 @@ void clip_grad_norm(std::vector<torch::Tensor>& grads, double max_norm) {
 
 Agent::Agent(const Config& config, int obs_dim)
     : cfg_(config.agent),
-      obs_dim_(obs_dim + (config.agent.critic_state ? kPrivilegedDim : 0)),
+      obs_dim_(obs_dim + (config.agent.critic_state ? kPrivilegedDim * config.env.action_dim() : 0)),
       actor_dim_(obs_dim),
       action_dim_(config.env.action_dim()),
       td3_(cfg_.algorithm == "td3") {
@@ -58,9 +58,12 @@ Agent::Agent(const Config& config, int obs_dim)
                                 "context.fields imply " + std::to_string(scale.size()));
   }
   std::vector<float> critic_scale_values = scale;
-  if (cfg_.critic_state) {  // privileged_state: theta, omega, tau, z
-    for (double v : {cfg_.obs_scale_theta, cfg_.obs_scale_omega, cfg_.obs_scale_tau, cfg_.obs_scale_disturbance}) {
-      critic_scale_values.push_back(static_cast<float>(v));
+  if (cfg_.critic_state) {  // privileged_state per axis: theta, omega, tau, u, z, eta_theta, eta_omega
+    for (int axis = 0; axis < action_dim_; ++axis) {
+      for (double v : {cfg_.obs_scale_theta, cfg_.obs_scale_omega, cfg_.obs_scale_tau, cfg_.obs_scale_tau,
+                       cfg_.obs_scale_disturbance, 1.0, 1.0}) {
+        critic_scale_values.push_back(static_cast<float>(v));
+      }
     }
   }
   critic_scale_values.resize(critic_scale_values.size() + action_dim_, 1.0f);  // the actions

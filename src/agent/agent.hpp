@@ -20,14 +20,20 @@
 
 namespace trainer {
 
-// What an asymmetric critic (agent.critic_state) sees besides the actor's observation: the
-// true present state theta (rad), omega (rad/s), tau(t-1) (N m) and z(t-1) (N m).
-inline constexpr int kPrivilegedDim = 4;
-inline void privileged_state(const pendulum::State& s, float* out) {
-  out[0] = static_cast<float>(s.theta);
-  out[1] = static_cast<float>(s.omega);
-  out[2] = static_cast<float>(s.tau);
-  out[3] = static_cast<float>(s.disturbance);
+// What an asymmetric critic (agent.critic_state) sees besides the actor's observation, per axis
+// (AP, then ML): the true present state theta (rad), omega (rad/s), tau(t-1) (N m), the twitch's
+// stage u(t-1) (N m), z(t-1) (N m) and the sensory noise's present draws eta_theta, eta_omega
+// (standard units). With the observation's delay line and efference copy that is the model's
+// Markov state, so the critic's value is a function of what it sees.
+inline constexpr int kPrivilegedDim = 7;  // per axis
+inline void privileged_axis_state(const pendulum::State& s, float* out) {
+  for (double v : {s.theta, s.omega, s.tau, s.activation, s.disturbance, s.eta_theta, s.eta_omega}) {
+    *out++ = static_cast<float>(v);
+  }
+}
+inline void privileged_state(const pendulum::State& s, float* out) {  // kPrivilegedDim x axes
+  privileged_axis_state(s, out);
+  if (!s.ml.empty()) privileged_axis_state(s.ml.front(), out + kPrivilegedDim);
 }
 
 struct UpdateStats {
@@ -48,7 +54,7 @@ enum class Backprop { hand_derived, autograd };
 class Agent {
  public:
   // obs_dim: the actor's observation (the model's). With agent.critic_state, replay rows
-  // append the true state (privileged_state), which only the critic sees.
+  // append the true state (privileged_state, each axis's), which only the critic sees.
   Agent(const Config& config, int obs_dim);
   int replay_obs_dim() const { return obs_dim_; }  // width of a replay row's obs
   int actor_obs_dim() const { return actor_dim_; }

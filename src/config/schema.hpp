@@ -199,8 +199,8 @@ void for_each_agent_field(F&& f) {
   f("obs_scale_action", &AgentConfig::obs_scale_action,
     "network input = a(t-k) * this (env.observe_efference), dimensionless", obs_scale);
   f("critic_state", &AgentConfig::critic_state,
-    "the critic also sees the true present state theta, omega, tau(t-1), z(t-1) (asymmetric actor-critic, Pinto et "
-    "al. 2018)", flag);
+    "the critic also sees each axis's true present state theta, omega, tau(t-1), the twitch's u(t-1), z(t-1) and "
+    "the sensory noise's draws (asymmetric actor-critic, Pinto et al. 2018)", flag);
   f("obs_scale_disturbance", &AgentConfig::obs_scale_disturbance, "critic input = z(t-1) * this (critic_state), "
     "1/(N m)", obs_scale);
   f("reward_scale", &AgentConfig::reward_scale, "training reward = this * shaped reward, dimensionless",

@@ -88,8 +88,6 @@ void validate(const Config& c) {
   // The rules that relate fields.
   const AgentConfig& a = c.agent;
   require(a.buffer_size >= a.batch_size, "agent.buffer_size", ">= agent.batch_size");
-  require(!(a.critic_state && c.env.ml_axis), "agent.critic_state",
-          "off with env.ml_axis (the privileged state is the AP axis's only)");
   const TrainConfig& t = c.train;
   const std::size_t gain_size = static_cast<std::size_t>(c.env.action_dim()) * c.env.observation_dim();
   require(t.init_gain.empty() || t.init_policy == "best_static", "train.init_gain",

@@ -159,7 +159,8 @@ class Trainer {
     for (int j = 0; j < m; ++j) {
       if (!std::isfinite(action[j])) throw NonFiniteError("non-finite action");
     }
-    float before[kPrivilegedDim];  // the pre-step true state, for an asymmetric critic only
+    float before[2 * kPrivilegedDim];  // the pre-step true state, for an asymmetric critic only
+    const int privileged = kPrivilegedDim * m;
     if (cfg_.agent.critic_state) privileged_state(env_.state(), before);
     const pendulum::StepResult& r = env_.step(action);
     const auto& out = r.outcome;
@@ -173,8 +174,8 @@ class Trainer {
     const pendulum::Observation next = with_context(r.observation);  // the episode's context still
     tr.next_obs.assign(next.begin(), next.end());
     if (a.critic_state) {  // the replay row's tail: the true state, for the critic only
-      tr.obs.insert(tr.obs.end(), before, before + kPrivilegedDim);
-      tr.next_obs.resize(tr.next_obs.size() + kPrivilegedDim);
+      tr.obs.insert(tr.obs.end(), before, before + privileged);
+      tr.next_obs.resize(tr.next_obs.size() + privileged);
       privileged_state(env_.state(), tr.next_obs.data() + next.size());
     }
     tr.terminated = out.terminated;

@@ -95,7 +95,7 @@ TEST_CASE("hand-derived gradients match autograd: efference copy, asymmetric cri
   Config c;
   c.env.sensory_delay = 0.05;
   c.env.observe_efference = true;
-  c.agent.critic_state = true;  // replay rows: 2 + 5 seen values, then 4 of the true state
+  c.agent.critic_state = true;  // replay rows: 2 + 5 seen values, then 7 of the true state
   REQUIRE(Agent(c, c.env.observation_dim()).replay_obs_dim() == 2 + 5 + kPrivilegedDim);
   check_gradients(c);
   c.agent.algorithm = "td3";
@@ -154,6 +154,10 @@ TEST_CASE("hand-derived gradients match autograd: two axes (two actions, odd per
   c.env.sensory_delay = 0.05;
   c.env.observe_efference = true;
   check_gradients(c);
+  c.agent.critic_state = true;  // both axes' true states
+  REQUIRE(Agent(c, c.env.observation_dim()).replay_obs_dim() == c.env.observation_dim() + 2 * kPrivilegedDim);
+  check_gradients(c);
+  c.agent.critic_state = false;
   c.agent.odd_actor = false;  // a plain actor of two outputs
   c.agent.smooth_temporal = 0.0;
   check_gradients(c);

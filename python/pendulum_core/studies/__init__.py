@@ -16,6 +16,7 @@ STUDIES: dict[str, tuple[str, str]] = {
     "validation": ("validation", "fits predicting trials (and subjects) they did not see, beside the data's own floor"),
     "profiles": ("profiles", "each fitted parameter's profile of the distance: what the data identify"),
     "context-policy": ("context_policy", "a context policy against controllers trained for each point"),
+    "seeds": ("seeds", "whether training seeds agree: stood, cost over the floor, the spreads of the sway measures"),
     "floors": ("floors", "each controller's cost over the optimum of its own objective (LQG, best linear, PD, learned)"),
 }
 
