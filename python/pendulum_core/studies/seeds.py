@@ -87,7 +87,7 @@ def agreements(summary_csv: pathlib.Path, label: str, seeds: tuple[int, int] | N
                          "the floor in its summary is needed)")
     rows = [r for r in rows if seeds is None or seeds[0] <= int(float(r["train.seed"])) <= seeds[1]]
     if not rows:
-        raise ValueError(f"{summary_csv}: no seeds in {seeds[0]}-{seeds[1]}")
+        raise ValueError(f"{summary_csv}: no seeds" + (f" in {seeds[0]}-{seeds[1]}" if seeds else ""))
     # The swept keys are the columns between id and status.
     swept = columns[1:columns.index("status")] if "status" in columns else []
     others = [k for k in swept if k != "train.seed"]
