@@ -58,12 +58,11 @@ Agent::Agent(const Config& config, int obs_dim)
                                 "context.fields imply " + std::to_string(scale.size()));
   }
   std::vector<float> critic_scale_values = scale;
-  if (cfg_.critic_state) {  // privileged_state per axis: theta, omega, tau, u, z, eta_theta, eta_omega
+  if (cfg_.critic_state) {  // privileged_state's entries, per axis
     for (int axis = 0; axis < action_dim_; ++axis) {
-      for (double v : {cfg_.obs_scale_theta, cfg_.obs_scale_omega, cfg_.obs_scale_tau, cfg_.obs_scale_tau,
-                       cfg_.obs_scale_disturbance, 1.0, 1.0}) {
-        critic_scale_values.push_back(static_cast<float>(v));
-      }
+      for_each_privileged_entry([&](auto, auto scale) {
+        critic_scale_values.push_back(static_cast<float>(scale ? cfg_.*scale : 1.0));
+      });
     }
   }
   critic_scale_values.resize(critic_scale_values.size() + action_dim_, 1.0f);  // the actions

@@ -24,16 +24,30 @@ namespace trainer {
 // (AP, then ML): the true present state theta (rad), omega (rad/s), tau(t-1) (N m), the twitch's
 // stage u(t-1) (N m), z(t-1) (N m) and the sensory noise's present draws eta_theta, eta_omega
 // (standard units). With the observation's delay line and efference copy that is the model's
-// Markov state, so the critic's value is a function of what it sees.
-inline constexpr int kPrivilegedDim = 7;  // per axis
-inline void privileged_axis_state(const pendulum::State& s, float* out) {
-  for (double v : {s.theta, s.omega, s.tau, s.activation, s.disturbance, s.eta_theta, s.eta_omega}) {
-    *out++ = static_cast<float>(v);
-  }
+// Markov state, so the critic's value is a function of what it sees. The one list: each entry's
+// State member and the agent's input scale for it (null: 1, already standard).
+template <class F>
+constexpr void for_each_privileged_entry(F&& f) {
+  using S = pendulum::State;
+  f(&S::theta, &AgentConfig::obs_scale_theta);
+  f(&S::omega, &AgentConfig::obs_scale_omega);
+  f(&S::tau, &AgentConfig::obs_scale_tau);
+  f(&S::activation, &AgentConfig::obs_scale_tau);
+  f(&S::disturbance, &AgentConfig::obs_scale_disturbance);
+  f(&S::eta_theta, static_cast<double AgentConfig::*>(nullptr));
+  f(&S::eta_omega, static_cast<double AgentConfig::*>(nullptr));
 }
+constexpr int privileged_entries() {
+  int n = 0;
+  for_each_privileged_entry([&n](auto, auto) { ++n; });
+  return n;
+}
+inline constexpr int kPrivilegedDim = privileged_entries();  // per axis
 inline void privileged_state(const pendulum::State& s, float* out) {  // kPrivilegedDim x axes
-  privileged_axis_state(s, out);
-  if (!s.ml.empty()) privileged_axis_state(s.ml.front(), out + kPrivilegedDim);
+  for_each_privileged_entry([&](auto member, auto) { *out++ = static_cast<float>(s.*member); });
+  if (!s.ml.empty()) {
+    for_each_privileged_entry([&](auto member, auto) { *out++ = static_cast<float>(s.ml.front().*member); });
+  }
 }
 
 struct UpdateStats {

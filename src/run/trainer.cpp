@@ -159,7 +159,7 @@ class Trainer {
     for (int j = 0; j < m; ++j) {
       if (!std::isfinite(action[j])) throw NonFiniteError("non-finite action");
     }
-    float before[2 * kPrivilegedDim];  // the pre-step true state, for an asymmetric critic only
+    float before[pendulum::kMaxAxes * kPrivilegedDim];  // the pre-step true state, for an asymmetric critic only
     const int privileged = kPrivilegedDim * m;
     if (cfg_.agent.critic_state) privileged_state(env_.state(), before);
     const pendulum::StepResult& r = env_.step(action);
