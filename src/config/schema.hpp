@@ -77,6 +77,8 @@ struct TrainConfig {
   std::int64_t eval_seed = 1000000;
   // A cost per step that evaluations are also given as a multiple of (0: none).
   double cost_floor = 0.0;
+  // The policy the run delivers: last (actor_last.txt) or best (actor_best.txt, early stopping).
+  std::string deliver = "last";
   // The actor's start: random, or best_static (the linearised model's best static linear policy,
   // init_gain, which the Python launch computes).
   std::string init_policy = "random";
@@ -260,6 +262,12 @@ void for_each_train_field(F&& f) {
     "cost per step that evaluations are also given as a multiple of, 0 for none (python -m pendulum_core train "
     "fills in the linearised model's best static linear policy over eval_seconds), 1",
     Rule{Range{0.0, 1e6}});
+  // best: the policy of the evaluation that survived most, then cost least; evaluations use their
+  // own seeds (eval_seed), so the choice is not made on the runs that measure it afterwards.
+  f("deliver", &TrainConfig::deliver,
+    "the policy the run delivers, which every command that reads the run takes: last (actor_last.txt, the "
+    "last evaluated) or best (actor_best.txt, the best evaluation: most survival, then least cost)",
+    Rule{"last", "best"});
   f("init_policy", &TrainConfig::init_policy,
     "the actor's start: random, or best_static, the linearised model's best static linear policy of the "
     "observation over eval_seconds (init_gain, which python -m pendulum_core train fills in)",

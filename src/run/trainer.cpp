@@ -326,11 +326,17 @@ class Trainer {
                               {"cost_vs_pd", cost_vs_reference(last_eval_, pd_)},
                               {"cop_rms_mm", last_eval_.cop_rms_mm},
                               {"cop_velocity_mm_s", last_eval_.cop_velocity_mm_s}}},
-                   {"best", {{"step", best_step_}, {"survival", best_.survival}, {"mean_cost", best_.mean_cost}}}};
+                   {"best", {{"step", best_step_}, {"survival", best_.survival}, {"mean_cost", best_.mean_cost}}},
+                   {"delivered", "actor_" + cfg_.train.deliver + ".txt"}};
     write_atomically(dir_ / "summary.json", j.dump(2) + "\n");
-    std::cerr << "done: " << step_ << " steps in " << format_duration(wall) << "; final policy survives "
-              << 100 * last_eval_.survival << "% at " << last_eval_.mean_cost / std::max(1e-300, pd_.mean_cost)
-              << "x the reference's cost. Files in " << dir_.string() << "\n";
+    const bool best = cfg_.train.deliver == "best";
+    const EvalResult& delivered = best ? best_ : last_eval_;
+    std::cerr << "done: " << step_ << " steps in " << format_duration(wall) << "; the delivered policy (actor_"
+              << cfg_.train.deliver << ".txt, step " << (best ? best_step_ : step_) << ") survives "
+              << 100 * delivered.survival << "% at " << delivered.mean_cost / std::max(1e-300, pd_.mean_cost)
+              << "x the reference's cost";
+    if (cfg_.train.cost_floor > 0) std::cerr << " (" << delivered.mean_cost / cfg_.train.cost_floor << "x the floor)";
+    std::cerr << ". Files in " << dir_.string() << "\n";
   }
 
   Config cfg_;

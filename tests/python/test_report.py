@@ -6,6 +6,7 @@ import re
 from html.parser import HTMLParser
 
 import numpy as np
+import pytest
 
 import pendulum_core as pc
 from pendulum_core.experiments import report
@@ -40,6 +41,28 @@ def test_load_run_and_evaluate_against_pd(tmp_path):
     e = protocol.evaluate(run.params, run.actor, protocol.Protocol(runs=3, seconds=20, seed0=0))
     assert e.survived.all() and len(e.trajectories) == 3 and [t.duration for t in e.trajectories] == [20.0] * 3
     assert abs(e.cost_vs_reference - 1.0) < 1e-9  # the same controller
+
+
+def test_a_run_delivers_the_policy_its_config_names(tmp_path):
+    """train.deliver picks actor_best.txt or actor_last.txt for every reader; an explicit actor
+    wins; a run whose delivered file is missing is an error naming it."""
+    from pendulum_core.experiments.runs import policy_file
+
+    run_dir = make_run(tmp_path)
+    best = pc.Mlp([dict(weight=np.array([[-3.0, -1.0]]), bias=np.zeros(1), activation="identity")])
+    pc.save_mlp(str(run_dir / "actor_best.txt"), best)
+    assert load_run(run_dir).actor_file.name == "actor_last.txt"  # no train.deliver: the trainer's default
+    config = json.loads((run_dir / "config.json").read_text())
+    config["train"]["deliver"] = "best"
+    (run_dir / "config.json").write_text(json.dumps(config))
+    run = load_run(run_dir)
+    assert run.actor_file == policy_file(run_dir) == run_dir / "actor_best.txt"
+    x = [0.01, -0.02]
+    assert run.actor.forward(np.array(x)) == pytest.approx(best.forward(np.array(x)))
+    assert load_run(run_dir, "last").actor_file.name == "actor_last.txt"
+    (run_dir / "actor_best.txt").unlink()
+    with pytest.raises(FileNotFoundError, match="actor_best.txt"):
+        load_run(run_dir)
 
 
 def test_report_writes_figures_table_and_page(tmp_path, shared_data):

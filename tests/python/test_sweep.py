@@ -154,6 +154,18 @@ def test_list_seeds_and_fixed_overrides(base):
     assert s.point_dir(s.points[0]) == s.out / "points" / s.points[0].id
 
 
+def test_a_list_point_may_change_a_value_of_set(base):
+    """'set' is every point's start; in a list a point's own value wins (a grid may not sweep a
+    key of 'set': test_bad_sweep_files...)."""
+    spec = {"base": str(base), "set": {"env.filter_factor": 0.3, "train.total_steps": 2000},
+            "list": [{"env.filter_factor": 0.2}, {}]}
+    s = spec_.parse_sweep(spec, base.parent / "b.json")
+    assert [s.overrides(p) for p in s.points] == [{"env.filter_factor": 0.2, "train.total_steps": 2000},
+                                                  {"env.filter_factor": 0.3, "train.total_steps": 2000}]
+    assert trainer.config_args(s.base, s.overrides(s.points[0]))[-4:] == [
+        "--set", "env.filter_factor=0.2", "--set", "train.total_steps=2000"]
+
+
 def test_random_sample_is_seeded_reproducible_and_follows_its_distributions(base):
     params = {"agent.actor_lr": {"low": 3e-5, "high": 3e-4, "log": True},
               "env.filter_factor": {"low": 0.1, "high": 0.9},

@@ -433,3 +433,44 @@ def test_the_actor_can_start_as_the_best_static_linear_policy(train_exe, tmp_pat
     stray = write_config(tmp_path / "stray.json", {"train": {"init_gain": [0.0] * p.observation_dim}})
     refused = run(train_exe, "--config", stray, "--run-dir", tmp_path / "stray")
     assert refused.returncode == 2 and "train.init_policy" in refused.stderr
+
+
+def test_deliver_best_hands_over_the_policy_of_the_best_evaluation(train_exe, tmp_path):
+    """train.deliver only chooses the delivered policy: the training (its log) is the same. With
+    best, the run's policy (what load_run, the report and sweeps read) is the one of the evaluation
+    that survived most and then cost least, found here from the log; simulated on the trainer's
+    evaluation seeds it costs what that evaluation logged. A value outside last/best is refused."""
+    from pendulum_core.experiments.runs import load_run
+
+    dirs = {}
+    for deliver in ("last", "best"):
+        cfg = write_config(tmp_path / f"{deliver}.json", {"train": {"eval_every": 500, "deliver": deliver}})
+        dirs[deliver] = tmp_path / deliver
+        result = run(train_exe, "--config", cfg, "--run-dir", dirs[deliver])
+        assert result.returncode == 0, result.stderr
+        assert f"the delivered policy (actor_{deliver}.txt" in result.stderr
+    assert (dirs["best"] / "log.jsonl").read_bytes() == (dirs["last"] / "log.jsonl").read_bytes()
+    evals = [r for r in records(dirs["best"]) if r["type"] == "eval"]
+    assert len(evals) == 6
+    best = evals[0]
+    for e in evals[1:]:
+        if (e["survival"], -e["mean_cost"]) > (best["survival"], -best["mean_cost"]):
+            best = e
+    summary = json.loads((dirs["best"] / "summary.json").read_text())
+    assert summary["delivered"] == "actor_best.txt" and summary["best"]["step"] == best["step"]
+    assert load_run(dirs["last"]).actor_file.name == "actor_last.txt"
+    run_best = load_run(dirs["best"])
+    assert run_best.actor_file.name == "actor_best.txt"
+    t = run_best.config["train"]
+    n = int(round(t["eval_seconds"] / run_best.params.dt))
+    costs, steps, fell = 0.0, 0, 0
+    for e in range(t["eval_episodes"]):
+        tr = pc.simulate(run_best.params, policy=run_best.actor, n_steps=n, seed=t["eval_seed"] + e)
+        costs -= tr.reward.sum()
+        steps += len(tr.reward)
+        fell += len(tr.reward) < n
+    assert best["mean_cost"] == pytest.approx(costs / steps, rel=1e-8)
+    assert best["survival"] == 1 - fell / t["eval_episodes"]
+    bad = write_config(tmp_path / "bad.json", {"train": {"deliver": "first"}})
+    _assert_clean_failure(run(train_exe, "--config", bad, "--run-dir", tmp_path / "bad"), "train.deliver")
+    assert not (tmp_path / "bad").exists()

@@ -2,7 +2,8 @@
 """Gradient-updated environment steps per second on one core: ./build/train against
 Stable-Baselines3 DDPG, identical settings (64x64 networks, batch 256, one update per
 env step, learning_starts 1000), the same environment through the Python bindings,
-side by side in one run. Needs the sb3 extra: pip install -e '.[sb3]'.
+side by side in one run; beside them the trainer's default agent and the shipped default config
+(configs/default.json as it is: its recipe and model). Needs the sb3 extra: pip install -e '.[sb3]'.
 
 With --two-axes (no SB3 needed): the trainer on the one-axis model against the two-axis one
 (env.ml_axis, two actions), side by side, for SB3's settings, the trainer's default agent, and
@@ -113,11 +114,13 @@ def main() -> None:
                             "n_step": 1, "lr_schedule": "constant", "exploration": "gaussian",
                             "exploration_sigma": 0.1}, tmp, "plain")
         default = bench_ours(train, args.steps, {}, tmp, "default")
+        shipped = bench_config(train, args.steps, paths.CONFIGS / "default.json", tmp, "default_config")
     ceiling = gflops * 1e9 / flops_per_update()
     rows = {
         "sb3_ddpg": sb3,
         "ours_ddpg_same_settings": plain,
         "ours_default_agent_odd_caps_nstep5": default,
+        "ours_default_config": shipped,
     }
     print(f"machine: {platform.machine()}, 1 thread; {args.steps - LEARNING_STARTS} updated steps per case")
     print(f"ceiling: {flops_per_update() / 1e6:.1f} MFLOP per update at {gflops:.1f} GFLOP/s "

@@ -53,7 +53,7 @@ from ..analysis.data import C3D_AXES
 from ..analysis.population import PopulationTarget, parse_population_target, population_terms
 from ..model.body import body
 from ..model.params import param_names, params_from_dict
-from .runs import reference_controller
+from .runs import policy_file, reference_controller
 from ..model.simulation import PD_REFERENCE_GAINS
 from ..paths import CONFIGS, DATA, RUNS
 from . import configs, protocol, trainer
@@ -293,7 +293,7 @@ class Problem:
         """The actor candidate `tag` trained (None where its training diverged)."""
         from .._core import load_mlp
 
-        actor = pathlib.Path(self.work_dir) / tag / "actor_last.txt"
+        actor = policy_file(pathlib.Path(self.work_dir) / tag)
         return load_mlp(str(actor)) if actor.is_file() else None
 
     def _train(self, cfg: dict, tag: str):
@@ -306,7 +306,7 @@ class Problem:
         if result.status == "diverged":  # the losses went non-finite: a candidate that cannot be trained
             return None
         (run_dir / "checkpoint.pt").unlink(missing_ok=True)  # the replay buffer: tens of MB per candidate
-        return load_mlp(str(run_dir / "actor_last.txt"))
+        return load_mlp(str(policy_file(run_dir)))
 
 
 def _joint(first: Evaluation, name: str, other: Evaluation) -> Evaluation:

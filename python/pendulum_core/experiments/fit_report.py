@@ -11,7 +11,7 @@ from ..analysis import distance as dist
 from ..analysis import plots
 from ..analysis.reference import MEASURES as MEASURE_LABELS
 from ..analysis.markdown import fmt, markdown_to_html, md_text
-from .runs import reference_controller
+from .runs import policy_file, reference_controller
 from . import protocol
 
 
@@ -29,8 +29,7 @@ def _policy(problem, result):
         return params, problem.context_run().at(params)
     from .._core import load_mlp
     # the best candidate's first training (one per training seed)
-    return params, load_mlp(str(pathlib.Path(problem.work_dir) / problem.run_tags(result.best_tag)[0] /
-                                "actor_last.txt"))
+    return params, load_mlp(str(policy_file(pathlib.Path(problem.work_dir) / problem.run_tags(result.best_tag)[0])))
 
 
 # Gains are fitted in units of the body's m g h, passive stiffness and damping in SI: each is

@@ -115,7 +115,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("run_dir", help="a run directory written by ./build/train")
     ap.add_argument("--data", help="the reference data folder (../shared/data); default: the built-in table")
     ap.add_argument("--out", help="output folder (default RUN_DIR/report)")
-    ap.add_argument("--actor", choices=("last", "best"), default="last", help="which saved policy (default last)")
+    ap.add_argument("--actor", choices=("last", "best"), default=None,
+                    help="which saved policy (default: the one the run delivers, its train.deliver)")
     ap.add_argument("--seeds", type=int, default=protocol.DEFAULT.runs,
                     help=f"closed-loop runs (default {protocol.DEFAULT.runs})")
     ap.add_argument("--seconds", type=float, default=protocol.DEFAULT.seconds,
@@ -163,7 +164,7 @@ def main(argv: list[str] | None = None) -> int:
                       + "".join(f"; {_core.AXIS_NAMES[axis].upper()} kp {kp / mgl:.3g}, kd {kd / mgl:.3g}"
                                 for axis, (kp, kd, _) in enumerate(classical.gains) if axis > 0)
                       + ")")
-    log(f"simulating {args.seeds} x {args.seconds:g} s of {run.path.name} (actor_{args.actor}) and the {classical_name}")
+    log(f"simulating {args.seeds} x {args.seconds:g} s of {run.path.name} ({run.actor_file.name}) and the {classical_name}")
     seeds = list(spec.seeds)
     ev = protocol.evaluate(p, run.actor, spec, reference=classical)
     model_runs, pd_runs, standing = ev.trajectories, ev.reference_trajectories, ev.standing
@@ -231,7 +232,7 @@ def main(argv: list[str] | None = None) -> int:
     out_of_range = [c for c in rows if c.within is False]
     model_summary, model_table = model_description(p)
     lines = [f"# Sway report: {run.path.name}", "",
-             f"Policy `actor_{args.actor}.txt`; {args.seeds} closed-loop runs of {args.seconds:g} s (seeds "
+             f"Policy `{run.actor_file.name}`; {args.seeds} closed-loop runs of {args.seconds:g} s (seeds "
              f"{seeds[0]}-{seeds[-1]}), motor noise on, no exploration noise; first {spec.t_skip_s:g} s discarded; "
              f"model COP {'low-passed at 10 Hz (zero-lag 4th-order Butterworth), as the reference data were' if lowpass_hz else 'raw (no low-pass)'}.",
              "",

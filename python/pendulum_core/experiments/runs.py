@@ -23,6 +23,7 @@ class Run:
     episodes: list[dict] = field(repr=False)
     evals: list[dict] = field(repr=False)
     reference: dict | None = None  # the classical reference's evaluation the trainer logged
+    actor_file: pathlib.Path | None = None  # the policy file `actor` was read from
 
     @property
     def reference_controller(self) -> ClassicalController:
@@ -43,8 +44,27 @@ def reference_controller(config: dict, params: _core.Params) -> ClassicalControl
         for axis in range(params.axes)])
 
 
-def load_run(run_dir, actor: str = "last") -> Run:
-    """Load RUN_DIR's config.json, actor_<actor>.txt ('last' or 'best') and log.jsonl."""
+def delivered_actor(config: dict) -> str:
+    """Which policy a run delivers, 'best' or 'last': its config's train.deliver (the trainer's
+    default, 'last', where the config predates the key)."""
+    return config.get("train", {}).get("deliver", "last")
+
+
+def policy_file(run_dir, actor: str | None = None) -> pathlib.Path:
+    """RUN_DIR's actor_<actor>.txt ('last' or 'best'); with actor None, the policy the run
+    delivers (delivered_actor of its config.json)."""
+    path = pathlib.Path(run_dir)
+    if actor is None:
+        cfg_file = path / "config.json"
+        if not cfg_file.is_file():
+            raise FileNotFoundError(f"{cfg_file} is missing: is {path} a run directory of ./build/train?")
+        actor = delivered_actor(json.loads(cfg_file.read_text()))
+    return path / f"actor_{actor}.txt"
+
+
+def load_run(run_dir, actor: str | None = None) -> Run:
+    """Load RUN_DIR's config.json, actor_<actor>.txt ('last' or 'best'; None: the policy the run
+    delivers, train.deliver) and log.jsonl."""
     path = pathlib.Path(run_dir)
     if not path.is_dir():
         raise FileNotFoundError(f"run directory {path} does not exist")
@@ -53,7 +73,7 @@ def load_run(run_dir, actor: str = "last") -> Run:
         raise FileNotFoundError(f"{cfg_file} is missing: is {path} a run directory of ./build/train?")
     config = json.loads(cfg_file.read_text())
     params = params_from_dict(config.get("env", {}))
-    actor_file = path / f"actor_{actor}.txt"
+    actor_file = path / f"actor_{actor or delivered_actor(config)}.txt"
     if not actor_file.is_file():
         raise FileNotFoundError(f"{actor_file} is missing: the run has not evaluated a policy yet")
     mlp = _core.load_mlp(str(actor_file))
@@ -74,4 +94,4 @@ def load_run(run_dir, actor: str = "last") -> Run:
                 evals.append(rec)
             elif kind == "reference":
                 reference = rec
-    return Run(path, config, params, mlp, episodes, evals, reference)
+    return Run(path, config, params, mlp, episodes, evals, reference, actor_file)

@@ -14,7 +14,8 @@ The sweep file (paths relative to the current directory, like build/train's run_
         or "list": [{"env.filter_factor": 0.1}, {"env.filter_factor": 0.5, "agent.actor_lr": 3e-4}],
         or "random": {"n": 50, "seed": 0, "params": {"agent.actor_lr": {"low": 3e-5, "high": 3e-4, "log": true},
                                                      "agent.algorithm": {"choices": ["ddpg", "td3"]}}},
-     "set": {"train.total_steps": 20000},      fixed overrides for every point (optional)
+     "set": {"train.total_steps": 20000},      fixed overrides for every point (optional; a list's
+                                               point may give one of these keys its own value)
      "seeds": [0, 1, 2],                       each point once per train.seed (optional)
      "eval": {"seeds": 5, "seconds": 60, "age_group": "Young", "vision": "Open", "surface": "Firm"},
      "keep_checkpoints": false}                a done point's checkpoint.pt (35 MB with a full buffer) is deleted
@@ -133,7 +134,7 @@ def run_point(train: str, base: str, overrides: dict, run_dir: str, lock: str, e
 # Evaluation
 
 
-def evaluate_run(run_dir, *, actor: str = "last", **evaluation) -> dict[str, float]:
+def evaluate_run(run_dir, *, actor: str | None = None, **evaluation) -> dict[str, float]:
     """A trained run measured by the evaluation protocol (a sweep's "eval" section over the
     protocol's defaults): its policy and its classical reference controller closed-loop, survival
     and cost, and the report's sway measures against the group, with how many of them lie in the

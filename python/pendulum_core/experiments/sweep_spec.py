@@ -242,8 +242,8 @@ def parse_sweep(spec, path) -> Sweep:
             raise SweepError(f"{where}: 'train.seed' is set by 'seeds' and by the points or 'set'; use one")
         points = [{**p, "train.seed": s} for p in points for s in seeds]
     swept = list(dict.fromkeys(k for p in points for k in p))
-    for key in swept:
-        if key in fixed:
+    for key in swept:  # a list's point may change a value of 'set'; a grid or sample would hide it
+        if key in fixed and kind != "list":
             raise SweepError(f"{where}: '{key}' is both swept and in 'set'")
     evaluation = dict(EVAL_DEFAULTS)
     ev = spec.get("eval", {})

@@ -57,8 +57,11 @@ class ContextPolicyRun:
         return ContextPolicy(self.mlp, tuple(float(x) for x in self.context.inputs(params)))
 
 
-def load_context_policy(run_dir: str | pathlib.Path, actor: str = "actor_last.txt") -> ContextPolicyRun:
-    """A run directory of a training with a non-empty context section."""
+def load_context_policy(run_dir: str | pathlib.Path, actor: str | None = None) -> ContextPolicyRun:
+    """A run directory of a training with a non-empty context section; its actor_<actor>.txt
+    ('best' or 'last'; None: the policy the run delivers, its train.deliver)."""
+    from ..experiments.runs import delivered_actor  # the run directory's format
+
     path = pathlib.Path(run_dir)
     config_path = path / "config.json"
     if not config_path.is_file():
@@ -67,6 +70,7 @@ def load_context_policy(run_dir: str | pathlib.Path, actor: str = "actor_last.tx
     if not config.get("context", {}).get("fields"):
         raise ValueError(f"{path}: its config has no context fields: not a context policy")
     context = context_from_config(config)
+    actor = f"actor_{actor or delivered_actor(config)}.txt"
     mlp = _core.load_mlp(str(path / actor))
     obs = params_from_dict(config["env"]).observation_dim
     if mlp.input_dim != obs + context.size:

@@ -18,6 +18,7 @@ import numpy as np
 
 from .._core import load_mlp
 from ..experiments import protocol, trainer
+from ..experiments.runs import policy_file
 from ..model.context import load_context_policy
 from ..model.params import params_to_dict
 from ..paths import RUNS
@@ -87,7 +88,7 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"error: point {i}: the dedicated controller diverged ({result.message})", file=sys.stderr)
                 return 1
             train_s = result.wall_s
-        dedicated = measure(params, load_mlp(str(run_dir / "actor_last.txt")), args.seeds, args.seconds)
+        dedicated = measure(params, load_mlp(str(policy_file(run_dir))), args.seeds, args.seconds)
         context = measure(params, run.at(params), args.seeds, args.seconds)
         row = {"point": dict(zip(run.field_names, values)), "dedicated": dedicated, "context": context,
                "dedicated_train_s": round(train_s, 1),

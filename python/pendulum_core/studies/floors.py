@@ -240,7 +240,8 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--config", default=str(ROOT / "configs" / "default.json"), help="trainer config")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=JSON", help="config override, as train's")
     ap.add_argument("--runs", nargs="*", default=[], help="run directories whose actors to measure")
-    ap.add_argument("--actor", choices=("best", "last"), default="best")
+    ap.add_argument("--actor", choices=("best", "last"), default=None,
+                    help="which saved policy (default: the one each run delivers, its train.deliver)")
     ap.add_argument("--seeds", type=int, default=protocol.DEFAULT.runs, help="runs per controller")
     ap.add_argument("--seconds", type=float, default=protocol.DEFAULT.seconds, help="length of a run, s")
     ap.add_argument("--out", default=None, help="output folder (default runs/studies/floors/NAME)")

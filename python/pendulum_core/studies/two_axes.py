@@ -7,7 +7,7 @@ firm trials), and the statokinesigram (ML against AP) beside a real person's tri
         [--trial BDS00001] [--out runs/studies/two-axes]
 
 The classical controller uses the gains fitted with the model (the two-axis config's resolved
-train.reference_*); --run adds a trained policy's runs (its actor_last.txt)."""
+train.reference_*); --run adds a trained policy's runs (the policy it delivers)."""
 
 from __future__ import annotations
 
@@ -22,7 +22,7 @@ from ..analysis import population as two_axes
 from ..analysis.data import load_hbedb_metadata, load_hbedb_trial
 from ..experiments import protocol
 from ..experiments.configs import load_config
-from ..experiments.runs import reference_controller
+from ..experiments.runs import policy_file, reference_controller
 from ..model.params import make_params, params_from_dict
 from ..paths import DATA, RUNS, study_config
 
@@ -63,7 +63,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.run:
         run = pathlib.Path(args.run)
         p = params_from_dict(json.loads((run / "config.json").read_text())["env"])
-        controllers["learned"] = _core.load_mlp(str(run / "actor_last.txt"))
+        controllers["learned"] = _core.load_mlp(str(policy_file(run)))
     trial = load_hbedb_trial(pathlib.Path(args.data) / "hbedb" / "trials" / f"{args.trial}.txt.gz", table)
     result, lines = {}, [f"# Two axes: {args.preset}, {args.seeds} runs of {args.seconds:g} s (after {protocol.T_SKIP_S:g} s "
                          f"dropped, {protocol.LOWPASS_HZ:g} Hz low-pass) per controller", ""]
