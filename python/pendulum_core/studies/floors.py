@@ -15,7 +15,7 @@ same runs (the floor that sweeps, reports and the trainer's log use), with its s
 - where actor-critic learning with an exact critic of the recipe's discounted return (agent.gamma)
   over the runs' states stops, from the best static linear policy (model.linear.exact_critic_policy):
   what the discount alone costs.
-- each run directory given: its actor (--actor best|last).
+- each run directory given: the policy it delivers, or --actor best|last.
 - with --near-floor N: N random linear policies at 1.1x and 1.25x the floor (or
   --near-floor-ratios), simulated, and the range of each sway measure among them: how much the
   objective itself decides the sway.
@@ -55,7 +55,7 @@ def measure(p, policy, spec: protocol.Protocol) -> dict:
             **{m: (sway.values.get(m, float("nan")) if sway else float("nan")) for m in MEASURES}}
 
 
-def floors(config: dict, spec: protocol.Protocol, run_dirs=(), actor: str = "best", log=print) -> dict:
+def floors(config: dict, spec: protocol.Protocol, run_dirs=(), actor: str | None = None, log=print) -> dict:
     """The table's rows for a resolved config: name -> measured values and analytic costs."""
     p = params_from_dict(config.get("env", {}))
     if not p.w_tau > 0:
