@@ -73,7 +73,7 @@ def load_run(run_dir, actor: str | None = None) -> Run:
         raise FileNotFoundError(f"{cfg_file} is missing: is {path} a run directory of ./build/train?")
     config = json.loads(cfg_file.read_text())
     params = params_from_dict(config.get("env", {}))
-    actor_file = path / f"actor_{actor or delivered_actor(config)}.txt"
+    actor_file = policy_file(path, actor or delivered_actor(config))
     if not actor_file.is_file():
         raise FileNotFoundError(f"{actor_file} is missing: the run has not evaluated a policy yet")
     mlp = _core.load_mlp(str(actor_file))

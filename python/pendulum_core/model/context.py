@@ -60,7 +60,7 @@ class ContextPolicyRun:
 def load_context_policy(run_dir: str | pathlib.Path, actor: str | None = None) -> ContextPolicyRun:
     """A run directory of a training with a non-empty context section; its actor_<actor>.txt
     ('best' or 'last'; None: the policy the run delivers, its train.deliver)."""
-    from ..experiments.runs import delivered_actor  # the run directory's format
+    from ..experiments.runs import delivered_actor, policy_file  # the run directory's format
 
     path = pathlib.Path(run_dir)
     config_path = path / "config.json"
@@ -70,10 +70,10 @@ def load_context_policy(run_dir: str | pathlib.Path, actor: str | None = None) -
     if not config.get("context", {}).get("fields"):
         raise ValueError(f"{path}: its config has no context fields: not a context policy")
     context = context_from_config(config)
-    actor = f"actor_{actor or delivered_actor(config)}.txt"
-    mlp = _core.load_mlp(str(path / actor))
+    actor_file = policy_file(path, actor or delivered_actor(config))
+    mlp = _core.load_mlp(str(actor_file))
     obs = params_from_dict(config["env"]).observation_dim
     if mlp.input_dim != obs + context.size:
-        raise ValueError(f"{path / actor}: takes {mlp.input_dim} inputs, but the observation has {obs} and the "
+        raise ValueError(f"{actor_file}: takes {mlp.input_dim} inputs, but the observation has {obs} and the "
                          f"context {context.size}")
     return ContextPolicyRun(path, config, context, mlp)
