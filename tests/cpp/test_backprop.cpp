@@ -6,6 +6,8 @@
 #undef CHECK
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <string>
+#include <type_traits>
 
 using namespace trainer;
 
@@ -241,4 +243,52 @@ TEST_CASE("hand-derived gradients match autograd through the at::mm fallback", "
   REQUIRE_FALSE(backprop::uses_blas_directly());
   check_gradients(Config{});
   backprop::disable_direct_blas(false);
+}
+
+namespace {
+
+// Takes the first critic from the agent's checkpoint visitor.
+struct FirstCritic {
+  MlpNetImpl* net = nullptr;
+  template <class Name, class T>
+  void operator()(const Name& name, T& value) {
+    if constexpr (std::is_same_v<T, MlpNetImpl>) {
+      if (std::string(name) == "critic1") net = &value;
+    }
+  }
+};
+
+}  // namespace
+
+TEST_CASE("the asymmetric critic reads each axis's true state at the agent's scales, then the actions",
+          "[backprop]") {
+  Config c;
+  c.env.ml_axis = true;
+  c.env.sensory_delay = 0.05;
+  c.env.observe_efference = true;
+  c.agent.algorithm = "td3";
+  c.agent.critic_state = true;
+  c.agent.obs_scale_theta = 7.0;  // distinct values, so that an entry read at another's scale shows
+  c.agent.obs_scale_omega = 3.0;
+  c.agent.obs_scale_tau = 0.02;
+  c.agent.obs_scale_disturbance = 4.0;
+  Agent agent(c, c.env.observation_dim());
+  FirstCritic grab;
+  agent.visit(grab);
+  REQUIRE(grab.net != nullptr);
+  const auto scale = grab.net->input_scale;
+  // theta, omega, tau, the twitch's stage (a torque), z, and the two sensory-noise draws (unscaled)
+  const std::vector<float> axis = {7.0f, 3.0f, 0.02f, 0.02f, 4.0f, 1.0f, 1.0f};
+  std::vector<float> tail = axis;
+  tail.insert(tail.end(), axis.begin(), axis.end());
+  tail.push_back(1.0f);  // the two actions
+  tail.push_back(1.0f);
+  const auto n = scale.numel();
+  REQUIRE(n == c.env.observation_dim() + 2 * kPrivilegedDim + 2);
+  for (std::size_t i = 0; i < tail.size(); ++i) {
+    INFO("entry " << n - static_cast<std::int64_t>(tail.size()) + static_cast<std::int64_t>(i));
+    CHECK(scale[n - static_cast<std::int64_t>(tail.size()) + static_cast<std::int64_t>(i)].item<float>() ==
+          Approx(tail[i]).epsilon(1e-6));
+  }
+  CHECK(grab.net->linears.front()->weight.size(1) == n);
 }

@@ -129,6 +129,17 @@ def test_compare_gives_verdicts():
     assert rows["ellipse_area_mm2"].within is None  # not comparable for a one-axis model
     outside = dict(inside, ap_mean_velocity_mm_s=110.0)
     assert {c.name: c for c in compare(outside, table)}["ap_mean_velocity_mm_s"].within is False
+    # What is counted is what can be judged: a one-axis model's AP measures; a two-axis model's
+    # also the measures of AP and ML together.
+    from pendulum_core.analysis.reference import MEASURES, TWO_AXIS_MEASURES
+    one_axis = {n for n, (_, _, comparable, _) in MEASURES.items()
+                if comparable and n in table.ranges and table.ranges[n].n_subjects >= 2}
+    assert {c.name for c in rows.values() if c.counted} == one_axis
+    assert {c.name for c in rows.values() if c.within is not None} <= one_axis
+    two = {c.name: c for c in compare(dict(inside, two_axes=1.0), table)}
+    assert {n for n, c in two.items() if c.counted} == one_axis | set(TWO_AXIS_MEASURES)
+    assert all(two[n].within is True for n in TWO_AXIS_MEASURES)
+    assert sum(c.within is True for c in two.values()) <= sum(c.counted for c in two.values())
 
 
 # ---- band edges on human data: the time column's rounding must not move the 1 Hz and 5 Hz bins ----

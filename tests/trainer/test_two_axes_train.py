@@ -66,7 +66,7 @@ def test_two_axis_resume_is_byte_identical(train_exe, run_2d):
     assert (tmp / "resumed" / "actor_last.txt").read_bytes() == (tmp / "run" / "actor_last.txt").read_bytes()
 
 
-def test_the_privileged_critic_sees_both_axes_true_states_and_resumes(train_exe, tmp_path):
+def test_the_privileged_critic_trains_on_two_axes_and_resumes(train_exe, tmp_path):
     cfg = json.loads(tiny_2d(tmp_path).read_text())
     cfg["agent"]["critic_state"] = True
     path = tmp_path / "privileged.json"
@@ -78,15 +78,3 @@ def test_the_privileged_critic_sees_both_axes_true_states_and_resumes(train_exe,
     resumed = run(train_exe, "--resume", tmp_path / "resumed")
     assert resumed.returncode == 0, resumed.stderr
     assert (tmp_path / "resumed" / "log.jsonl").read_bytes() == (tmp_path / "run" / "log.jsonl").read_bytes()
-    # The critic's inputs end with each axis's seven true-state entries, then the two actions:
-    # theta, omega, tau, the twitch's stage, z at the agent's scales, the noise draws at 1.
-    torch = pytest.importorskip("torch")
-    critic = torch.jit.load(str(tmp_path / "run" / "checkpoint.pt")).critic1
-    scale = dict(critic.named_buffers())["input_scale"].numpy()
-    a = {"obs_scale_theta": 10.0, "obs_scale_omega": 2.0, "obs_scale_tau": 0.01, "obs_scale_disturbance": 3.0}
-    a.update({k: v for k, v in cfg["agent"].items() if k in a})
-    axis = [a["obs_scale_theta"], a["obs_scale_omega"], a["obs_scale_tau"], a["obs_scale_tau"],
-            a["obs_scale_disturbance"], 1.0, 1.0]
-    np.testing.assert_allclose(scale[-16:], axis + axis + [1.0, 1.0], rtol=1e-6)
-    first = dict(critic.named_parameters())["linear0.weight"]
-    assert first.shape[1] == scale.size

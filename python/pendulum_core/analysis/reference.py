@@ -200,6 +200,7 @@ class Comparison:
     reference: ReferenceRange | None
     within: bool | None  # None where not comparable
     note: str = ""
+    counted: bool = False  # comparable, and the group has a range (within is then a verdict if the model stood)
 
 
 def compare(model_values: dict[str, float], table: ReferenceTable) -> list[Comparison]:
@@ -211,9 +212,10 @@ def compare(model_values: dict[str, float], table: ReferenceTable) -> list[Compa
         within = None
         if name in TWO_AXIS_MEASURES and model_values.get("two_axes", False):  # a two-axis model: AP and ML
             comparable, note = True, "AP and ML"
-        if comparable and ref is not None and np.isfinite(value) and ref.n_subjects >= 2:
+        counted = comparable and ref is not None and ref.n_subjects >= 2
+        if counted and np.isfinite(value):
             within = bool(ref.p5 <= value <= ref.p95)
-        out.append(Comparison(name, label, unit, float(value), ref, within, note))
+        out.append(Comparison(name, label, unit, float(value), ref, within, note, counted))
     return out
 
 

@@ -140,7 +140,6 @@ def evaluate_run(run_dir, *, actor: str | None = None, **evaluation) -> dict[str
     and cost, and the report's sway measures against the group, with how many of them lie in the
     group's 5th-95th percentile range. Returns a flat dict of numbers (nan where no run stood);
     every key becomes a column of the sweep's table."""
-    from ..analysis.reference import MEASURES
     from .runs import load_run
 
     spec = eval_protocol({**EVAL_DEFAULTS, **evaluation})
@@ -171,8 +170,7 @@ def evaluate_run(run_dir, *, actor: str | None = None, **evaluation) -> dict[str
     out["com_rms_mm"] = protocol.com_rms_mm(ev.standing, t_skip_s=spec.t_skip_s)
     # Within the people's 5th-95th percentiles: how many of the measures the group has a range for.
     out["n_within"] = sum(1 for c in rows if c.within)
-    out["n_measures"] = sum(1 for name, (_, _, comparable, _) in MEASURES.items()
-                            if comparable and name in table.ranges and table.ranges[name].n_subjects >= 2)
+    out["n_measures"] = sum(1 for c in rows if c.counted)
     return out
 
 
