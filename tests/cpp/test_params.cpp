@@ -63,7 +63,7 @@ TEST_CASE("for_each_field lists every field once", "[params]") {
     saw_mass |= std::string(name) == "mass";
     saw_observe |= std::string(name) == "observe_torque";
   });
-  CHECK(count == 48);  // 36 of the one-axis model, 12 of the ML axis
+  CHECK(count == 53);  // 39 of the one-axis model, 14 of the ML axis
   CHECK(saw_mass);
   CHECK(saw_observe);
 }

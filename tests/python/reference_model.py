@@ -13,6 +13,15 @@ def fused(s, s_visual, eyes_closed):
     return 1.0 / np.sqrt(1.0 / s**2 + 1.0 / s_visual**2) if s > 0 else 0.0
 
 
+def nonvisual(p):
+    """SDs of the non-visual channel's lean and velocity noise: on foam its own and the foam's,
+    two independent noises, so their variances add."""
+    if not p.on_foam:
+        return p.sensory_noise_theta, p.sensory_noise_omega
+    return (np.sqrt(p.sensory_noise_theta ** 2 + p.foam_noise_theta ** 2),
+            np.sqrt(p.sensory_noise_omega ** 2 + p.foam_noise_omega ** 2))
+
+
 def rk4_rollout(p, theta0, omega0, actions=None, xi=None, *, policy=None, n=None, z0=0.0, eta0=(0.0, 0.0),
                 phi0=0.0):
     """Step the spec's equations in plain numpy; returns a dict of per-step arrays and the
@@ -29,13 +38,14 @@ def rk4_rollout(p, theta0, omega0, actions=None, xi=None, *, policy=None, n=None
     vision = not p.eyes_closed and (p.visual_noise_theta > 0 or p.visual_noise_omega > 0)
     e = int(np.floor(p.visual_extra_delay / dt + 0.5)) if vision else 0
     # Inverse-variance weight of the later, visual cue in the fused lean and velocity.
+    s_p = nonvisual(p)
     w_vis = [s ** 2 / (s ** 2 + v ** 2) if (e > 0 and v > 0) else 0.0
-             for s, v in ((p.sensory_noise_theta, p.visual_noise_theta), (p.sensory_noise_omega, p.visual_noise_omega))]
+             for s, v in ((s_p[0], p.visual_noise_theta), (s_p[1], p.visual_noise_omega))]
     r = np.exp(-dt / p.slow_time_constant)
     slow_on = p.slow_disturbance > 0
     r_s = np.exp(-dt / p.sensory_noise_time_constant) if p.sensory_noise_time_constant > 0 else 0.0
-    s_th = fused(p.sensory_noise_theta, p.visual_noise_theta, p.eyes_closed)
-    s_om = fused(p.sensory_noise_omega, p.visual_noise_omega, p.eyes_closed)
+    s_th = fused(s_p[0], p.visual_noise_theta, p.eyes_closed)
+    s_om = fused(s_p[1], p.visual_noise_omega, p.eyes_closed)
     n = len(actions) if actions is not None else n
     draws = np.asarray(xi, dtype=float).reshape(n, -1)
 
@@ -105,7 +115,8 @@ def rk4_rollout(p, theta0, omega0, actions=None, xi=None, *, policy=None, n=None
 ML_FIELDS = {"damping": "ml_damping", "stiffness": "ml_stiffness", "tau_max": "ml_tau_max",
              "noise_amplitude": "ml_noise_amplitude", "slow_disturbance": "ml_slow_disturbance",
              "slow_time_constant": "ml_slow_time_constant", "sensory_noise_theta": "ml_sensory_noise_theta",
-             "sensory_noise_omega": "ml_sensory_noise_omega", "theta_max": "ml_theta_max",
+             "sensory_noise_omega": "ml_sensory_noise_omega", "foam_noise_theta": "ml_foam_noise_theta",
+             "foam_noise_omega": "ml_foam_noise_omega", "theta_max": "ml_theta_max",
              "theta0_max": "ml_theta0_max", "omega0_max": "ml_omega0_max"}
 
 
@@ -128,8 +139,9 @@ def ap_view(p):
 
 def noise_columns(p):
     """Standard-normal draws per step of one axis of p: xi [, zeta] [, eta_1] [, eta_2]."""
-    s_th = fused(p.sensory_noise_theta, p.visual_noise_theta, p.eyes_closed)
-    s_om = fused(p.sensory_noise_omega, p.visual_noise_omega, p.eyes_closed)
+    s_p = nonvisual(p)
+    s_th = fused(s_p[0], p.visual_noise_theta, p.eyes_closed)
+    s_om = fused(s_p[1], p.visual_noise_omega, p.eyes_closed)
     return 1 + (p.slow_disturbance > 0) + (s_th > 0) + (s_om > 0)
 
 

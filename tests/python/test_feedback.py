@@ -29,6 +29,7 @@ def numpy_classical(kp, kd, ki, p):
 
 
 VISION = {"visual_noise_theta": 2e-4, "visual_noise_omega": 5e-3}
+FOAM = {"on_foam": True, "foam_noise_theta": 4e-4, "foam_noise_omega": 3e-3}
 TREMOR = {"tremor_amplitude": 1.5, "tremor_frequency": 5.3}
 
 
@@ -44,7 +45,13 @@ TREMOR = {"tremor_amplitude": 1.5, "tremor_frequency": 5.3}
                                    {"w_rate": 50.0},  # the reward's cost on the command's change
                                    {**VISION, "visual_extra_delay": 0.05, "sensory_delay": 0.08},  # vision 5 steps later
                                    {**VISION, "visual_extra_delay": 0.07, "sensory_delay": 0.0,
-                                    "muscle_order": 2, "muscle_time_constant": 0.05}])
+                                    "muscle_order": 2, "muscle_time_constant": 0.05},
+                                   FOAM,  # the foam's noise added in variance, no vision
+                                   {**FOAM, **VISION, "sensory_noise_time_constant": 0.7},  # fused with vision
+                                   {**FOAM, **VISION, "eyes_closed": True},
+                                   {**FOAM, **VISION, "visual_extra_delay": 0.05, "sensory_delay": 0.08},
+                                   {**FOAM, "sensory_noise_theta": 0.0, "sensory_noise_omega": 0.0},  # foam's alone
+                                   {**FOAM, "on_foam": False}])  # off the foam: no effect
 def test_classical_closed_loop_matches_the_numpy_reference(extra):
     p = pc.make_params(**{**FEEDBACK, **extra})
     n = 1500

@@ -298,7 +298,7 @@ def test_population_terms_are_the_log_ratios_of_the_runs_median_dataset_measures
     p = pc.make_params(preset="young_adult_2d")
     ctl = pc.ClassicalController.relative(p, **preset_controller("young_adult_2d"))
     target = PopulationTarget("t", {"resultant_velocity_mm_s": 8.0, "ellipse_area_mm2": 200.0,
-                                    "mean_frequency_hz": 0.2}, (1,), "Open", 1.7, 65.0)
+                                    "mean_frequency_hz": 0.2}, (1,), "Open", "Firm", 1.7, 65.0)
     e = fit.score(p, ctl, None, seeds=(1, 2, 3), population=target, population_weight=2.0)
     runs = protocol.simulate_analysed(p, ctl, (1, 2, 3), 60.0)
     # The dataset's way, by hand: the low-passed COP of each axis after the transient.
@@ -327,7 +327,7 @@ def test_a_population_target_finds_the_ml_disturbance_it_was_measured_from():
     measured = [protocol.two_axis_measures(r) for r in runs]
     person = PopulationTarget("stand-in", {m: float(np.median([r[m] for r in measured]))
                                            for m in ("resultant_velocity_mm_s", "ellipse_area_mm2",
-                                                     "mean_frequency_hz")}, (1,), "Open", 1.7, 65.0)
+                                                     "mean_frequency_hz")}, (1,), "Open", "Firm", 1.7, 65.0)
     base = {"env": {"preset": "young_adult_2d", **quick},
             "train": {f"reference_{k}": v for k, v in preset_controller("young_adult_2d").items()}}
     profile = protocol.median_profile(runs)
@@ -370,8 +370,10 @@ def test_command_line_fits_recorded_trials_and_the_population_table_together(sha
 
 @pytest.mark.parametrize("args, needle", [
     (["--target", "population:Young"], "no ML axis"),  # the default base is one-axis
-    (["--target", "population:Young:Open:Foam", "--base", "configs/studies/two_axes/default_2d.json"],
-     "firm surface only"),
+    (["--target", "population:Young:Open:Sand", "--base", "configs/studies/two_axes/default_2d.json"],
+     "Firm or Foam only"),
+    (["--target", "population:Young:Open:Foam", "--target", "population:Young:Open:Foam",
+      "--base", "configs/studies/two_axes/default_2d.json"], "same population condition twice"),
     (["--target", "population:Young", "--target", "population:Young:Open",
       "--base", "configs/studies/two_axes/default_2d.json"], "same population condition twice"),
     (["--target", "population:Young", "--population-weight", "0",
@@ -402,6 +404,47 @@ def test_a_fit_to_the_population_table_alone_has_only_its_terms(shared_data, tmp
     assert summary["distance"] == pytest.approx(sum(summary["terms"].values()))
     report = (out / "report.md").read_text()
     assert "no recorded trials" in report and "| AP RMS (mm) |" not in report
+
+
+def test_foam_groups_put_the_model_on_foam_and_free_the_foams_noise(shared_data, tmp_path, capsys):
+    """population:...:Foam is the table's foam-surface group (1176 mm^2 and 22.2 mm/s for the
+    young with the eyes open, re-read here with numpy), fitted with the model on foam: the first
+    target's condition in the base env, a further one as its own condition with on_foam."""
+    from pendulum_core.analysis.data import load_hbedb_metadata
+    from pendulum_core.analysis.population import per_subject_values
+    from pendulum_core.paths import CONFIGS
+
+    base = str(CONFIGS / "studies" / "two_axes" / "default_2d.json")
+    assert fit.main(["--list-free", "--target", "population:Young:Open:Foam", "--base", base]) == 0
+    listed = [ln.split("=")[0] for ln in capsys.readouterr().out.split()]
+    assert {"foam_noise_theta", "foam_noise_omega", "ml_foam_noise_theta", "ml_foam_noise_omega"} <= set(listed)
+    out = tmp_path / "out"
+    assert fit.main(["--target", "population:Young:Open:Foam", "--target", "population:Young:Closed:Foam",
+                     "--base", base, "--no-ray", "--data", str(shared_data), "--out", str(out), "--max-evals", "8",
+                     "--popsize", "4", "--runs", "1", "--select", "0", "--free", "foam_noise_theta=1e-5:0.03:log",
+                     "--free", "ml_foam_noise_theta=1e-5:0.03:log"]) == 0
+    summary = json.loads((out / "fit.json").read_text())
+    assert [p["condition"] for p in summary["population"]] == ["target", "population-closed-foam"]
+    table = load_hbedb_metadata(shared_data / "hbedb" / "BDSinfoCOP.txt")
+    young = np.unique(table.subject[table.select(age_group="Young", vision="Open", surface="Foam")])
+    by_hand = {m: float(np.median(v[np.isfinite(v)])) for m, v in per_subject_values(table, young, "Open", "Foam").items()}
+    assert summary["population"][0]["values"] == pytest.approx(by_hand, rel=1e-12)
+    assert by_hand["ellipse_area_mm2"] > 5 * 195  # about six times the firm surface's
+    best = json.loads((out / "best_config.json").read_text())
+    assert best["env"]["on_foam"] is True and best["env"]["eyes_closed"] is False
+    conditions = fit.joint_conditions(fit.population_stand_in(parse(shared_data, "Young:Open:Foam")), [],
+                                      [parse(shared_data, "Young:Open:Foam"), parse(shared_data, "Young:Closed"),
+                                       parse(shared_data, "Young:Closed:Foam")], two_axis=True, data_dir=shared_data)
+    assert conditions.population.surface == "Foam"
+    assert [(c.name, c.env) for c in conditions.also] == [
+        ("population-closed", {"eyes_closed": True, "on_foam": False}),
+        ("population-closed-foam", {"eyes_closed": True, "on_foam": True})]
+
+
+def parse(data, group):
+    from pendulum_core.analysis.population import parse_population_target
+
+    return parse_population_target(f"population:{group}", data)
 
 
 def test_a_fit_needs_a_target(shared_data, tmp_path, capsys):

@@ -240,7 +240,7 @@ def test_a_joint_fit_of_eyes_open_and_closed_is_resampled_by_subject_in_both_and
                                       free=free, populations=populations, ml_axis_from="young_adult_2d")
     two_axis = pc.make_params(preset="young_adult_2d")
     assert problem.base_config["env"]["ml_stiffness"] == two_axis.ml_stiffness and problem.ml_target is not None
-    assert [c.name for c in problem.also] == ["closed"] and problem.also[0].env == {"eyes_closed": True}
+    assert [c.name for c in problem.also] == ["closed"] and problem.also[0].env == {"eyes_closed": True, "on_foam": False}
     assert problem.population.vision == "Open" and problem.also[0].population.vision == "Closed"
     assert set(problem.quotients) == {"ap_rms_mm", "ap_mean_velocity_mm_s", "ap_f50_hz"}
     with pytest.raises(ValueError, match="not a two-axis preset"):

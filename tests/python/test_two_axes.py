@@ -58,9 +58,12 @@ def test_ml_axis_off_reproduces_the_one_axis_model_bit_for_bit(preset):
             assert np.array_equal(xa[4][key], xb[4][key]), key
 
 
-def test_ml_axis_follows_the_numpy_reference():
+@pytest.mark.parametrize("foam", [{}, {"on_foam": True, "foam_noise_theta": 3e-4, "foam_noise_omega": 2e-3,
+                                        "ml_foam_noise_theta": 5e-4, "ml_foam_noise_omega": 1e-3}])
+def test_ml_axis_follows_the_numpy_reference(foam):
     # Passive stiffness above m g l on both axes, so that the open-loop run stands.
-    p = pc.make_params(**{**FEEDBACK, "stiffness": 900.0}, **{**ML_VALUES, "ml_stiffness": 1100.0}, ml_axis=True)
+    p = pc.make_params(**{**FEEDBACK, "stiffness": 900.0}, **{**ML_VALUES, "ml_stiffness": 1100.0}, ml_axis=True,
+                       **foam)
     n = 1200
     rng = np.random.default_rng(3)
     xi = rng.standard_normal((n, p.noise_dim))

@@ -162,7 +162,7 @@ def test_fit_command_fits_eyes_open_and_closed_jointly(shared_data, tmp_path):
                    "--out", str(out)])
     assert rc == 0
     summary = json.loads((out / "fit.json").read_text())
-    assert [a["label"] for a in summary["also"]] == ["closed"] and summary["also"][0]["env"] == {"eyes_closed": True}
+    assert [a["label"] for a in summary["also"]] == ["closed"] and summary["also"][0]["env"] == {"eyes_closed": True, "on_foam": False}
     assert {p["name"] for p in summary["free"]} >= {"visual_noise_theta", "visual_noise_omega",
                                                     "sensory_noise_time_constant"}
     assert set(summary["terms"]) >= {"psd", "closed:psd", "quotient:ap_f50_hz"}
@@ -196,3 +196,32 @@ def test_vision_study_writes_the_quotient_table(shared_data, tmp_path, capsys):
         with pytest.raises(SystemExit) as stop:
             study.main(data_args + wrong + ["--out", str(tmp_path / "bad")])
         assert stop.value.code == 2 and option in capsys.readouterr().err and not (tmp_path / "bad").exists()
+
+
+def test_on_foam_closing_the_eyes_matters_more_than_on_firm_ground():
+    """The foam's noise degrades only the non-visual channel, and inverse-variance fusion caps the
+    fused noise at vision's: on foam both conditions sway more, the eyes closed more so, and the
+    eyes-closed/open quotient of resultant velocity and ellipse area is larger than on firm ground
+    (the population table's direction: 1.32 and 1.13 on foam, 1.03 and 1.10 on firm ground).
+    Vision's and the foam's noise here are assumed (3e-3 and 5e-3, rad and rad/s), not fitted."""
+    eyes = pc.params_to_dict(pc.make_params(preset="young_adult_eyes_open"))
+    base = load_config(study_config("two_axes", "default_2d.json"))
+    assumed = {"visual_noise_theta": 3e-3, "visual_noise_omega": 3e-3,
+               **{f"{axis}foam_noise_{x}": 5e-3 for axis in ("", "ml_") for x in ("theta", "omega")}}
+    measured = {}
+    for surface in ("Firm", "Foam"):
+        for shut in (False, True):
+            p = pc.params_from_dict({**base["env"], **{k: eyes[k] for k in VISION_FIELDS}, **assumed,
+                                     **fit.condition_env("Closed" if shut else "Open", surface)})
+            ctl = reference_controller(base, p)
+            runs = [pc.simulate(p, policy=ctl, duration=65.0, seed=s) for s in range(300001, 300101)]
+            assert not any(t.terminated for t in runs)
+            per_run = [protocol.two_axis_measures(t) for t in runs]
+            measured[surface, shut] = {m: np.median([r[m] for r in per_run])
+                                       for m in ("resultant_velocity_mm_s", "ellipse_area_mm2")}
+    for m in ("resultant_velocity_mm_s", "ellipse_area_mm2"):
+        for shut in (False, True):
+            assert measured["Foam", shut][m] > 1.2 * measured["Firm", shut][m], (m, shut)
+        firm = measured["Firm", True][m] / measured["Firm", False][m]
+        on_foam = measured["Foam", True][m] / measured["Foam", False][m]
+        assert on_foam > 1.2 * firm, (m, firm, on_foam)

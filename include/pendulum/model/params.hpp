@@ -30,6 +30,10 @@ struct AxisParams {
   double slow_time_constant = 10.0;  // correlation time T_slow of z, s
   double sensory_noise_theta = 0.0;  // SD s_theta of white noise on the seen lean, rad
   double sensory_noise_omega = 0.0;  // SD s_omega of white noise on the seen angular velocity, rad/s
+  // On foam (Params::on_foam) the non-visual channel has a further, independent noise: a
+  // compliant surface degrades the ankle's and the sole's sense of the body's lean.
+  double foam_noise_theta = 0.0;     // SD of the foam's noise on the non-visual lean, rad
+  double foam_noise_omega = 0.0;     // SD of the foam's noise on the non-visual angular velocity, rad/s
   double theta_max = kPi / 8.0;     // termination when |theta| exceeds this, rad
   double theta0_max = 5.0 * kPi / 180.0;  // reset draws theta_0 ~ U(-theta0_max, theta0_max), rad
   double omega0_max = 0.0625;       // reset draws omega_0 ~ U(-omega0_max, omega0_max), rad/s
@@ -60,6 +64,10 @@ struct Params : AxisParams {
   // constrained to sum to 1), less leaves part of vision's weight unassigned.
   double eyes_closed_weight_theta = 1.0;  // dimensionless, in (0, 1]
   double eyes_closed_weight_omega = 1.0;  // dimensionless, in (0, 1]
+  // Standing on foam: the non-visual channel's noise is that of its own and the foam's, added in
+  // variance (nonvisual_noise()); vision's weight in the fusion rises with it. The pad's
+  // mechanical compliance is not modelled.
+  bool on_foam = false;
   // and a rest-tremor torque.
   double tremor_amplitude = 0.0;     // amplitude A of the tremor torque A sin(2 pi f t + phi_0), N m (0 = off)
   double tremor_frequency = 5.0;     // its frequency f, Hz
@@ -92,8 +100,16 @@ struct Params : AxisParams {
   }
   // SD of the noise on the seen lean and angular velocity: the non-visual channel's, fused with
   // the visual one when the eyes are open (see seen_noise()), rad and rad/s.
-  double seen_noise_theta() const { return seen_noise(sensory_noise_theta, visual_noise_theta); }
-  double seen_noise_omega() const { return seen_noise(sensory_noise_omega, visual_noise_omega); }
+  double seen_noise_theta() const { return seen_noise(nonvisual_noise_theta(), visual_noise_theta); }
+  double seen_noise_omega() const { return seen_noise(nonvisual_noise_omega(), visual_noise_omega); }
+  // SD of the non-visual channel's noise: its own, and on foam the foam's independent noise,
+  // sqrt(s^2 + s_foam^2), rad and rad/s.
+  double nonvisual_noise_theta() const {
+    return on_foam ? std::hypot(sensory_noise_theta, foam_noise_theta) : sensory_noise_theta;
+  }
+  double nonvisual_noise_omega() const {
+    return on_foam ? std::hypot(sensory_noise_omega, foam_noise_omega) : sensory_noise_omega;
+  }
   // Inverse-variance fusion of two unbiased estimates with noise SDs s and s_v: the fused SD is
   // (1/s^2 + 1/s_v^2)^(-1/2) = s s_v / sqrt(s^2 + s_v^2). No visual channel (s_v = 0, or the eyes
   // closed) leaves s.
@@ -228,6 +244,11 @@ inline constexpr AxisField kAxisFields[] = {
      Range{0.0, 1.0}},
     {"sensory_noise_omega", &AxisParams::sensory_noise_omega,
      "standard deviation of the noise on the seen angular velocity, rad/s", Range{0.0, 10.0}},
+    {"foam_noise_theta", &AxisParams::foam_noise_theta,
+     "standard deviation of the foam's further noise on the non-visual lean (on_foam), rad", Range{0.0, 1.0}},
+    {"foam_noise_omega", &AxisParams::foam_noise_omega,
+     "standard deviation of the foam's further noise on the non-visual angular velocity (on_foam), rad/s",
+     Range{0.0, 10.0}},
     {"theta_max", &AxisParams::theta_max, "termination lean |theta|, rad", Range{0.0, kPi / 2, true, false}},
     // Below theta_max (validate); 10 rad/s at the start would carry any body past the fall.
     {"theta0_max", &AxisParams::theta0_max, "reset draws theta_0 ~ U(-theta0_max, theta0_max), rad",
@@ -296,6 +317,8 @@ void for_each_field(F&& f) {
     "steps ago, s", Range{0.0, 2.0});
   ap(&AxisParams::sensory_noise_theta);
   ap(&AxisParams::sensory_noise_omega);
+  ap(&AxisParams::foam_noise_theta);
+  ap(&AxisParams::foam_noise_omega);
   f("sensory_noise_time_constant", &Params::sensory_noise_time_constant,
     "correlation time of the sensory noise (a first-order autoregression with the same SD), s; 0 = white",
     Range{0.0, 1e4});
@@ -314,6 +337,8 @@ void for_each_field(F&& f) {
   f("eyes_closed_weight_omega", &Params::eyes_closed_weight_omega,
     "weight of the seen angular velocity with the eyes closed (1 = vision's weight fully reassigned), dimensionless",
     Range{0.0, 1.0, true, false});
+  f("on_foam", &Params::on_foam,
+    "standing on foam: the non-visual channel's noise adds the foam's (foam_noise_*) in variance", flag);
   f("tremor_amplitude", &Params::tremor_amplitude, "amplitude A of the rest-tremor torque A sin(2 pi f t + phi_0), N m",
     Range{0.0, 1000.0});
   f("tremor_frequency", &Params::tremor_frequency, "frequency f of the rest-tremor torque, Hz", Range{0.0, 50.0, true, false});

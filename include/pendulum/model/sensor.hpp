@@ -1,6 +1,7 @@
 // What the controller sees, spec model.md "Sensory feedback and slow disturbance":
 //   y(t) = [g_theta (theta(t - d) + s_theta * eta_1), g_omega (omega(t - d) + s_omega * eta_2)],   d = round(delay / dt)
-// where s_theta, s_omega are the non-visual channel's noise fused with the visual channel's by
+// where s_theta, s_omega are the non-visual channel's noise (on foam with the foam's added in
+// variance, Params::nonvisual_noise) fused with the visual channel's by
 // inverse variance while the eyes are open (Params::seen_noise; the optimal combination of two
 // independent unbiased cues, this project's choice of fusion rule), and g = 1 with the eyes open,
 // g = eyes_closed_weight_* with them closed: the weight left to the non-visual channel when
@@ -51,8 +52,8 @@ struct SensoryChannel {
       : delay(p.delay_steps()),
         visual_lag(p.visual_extra_delay_steps()),
         line(delay + visual_lag),
-        visual_weight_theta(visual_lag > 0 ? weight_of_later(p.sensory_noise_theta, p.visual_noise_theta) : 0.0),
-        visual_weight_omega(visual_lag > 0 ? weight_of_later(p.sensory_noise_omega, p.visual_noise_omega) : 0.0),
+        visual_weight_theta(visual_lag > 0 ? weight_of_later(p.nonvisual_noise_theta(), p.visual_noise_theta) : 0.0),
+        visual_weight_omega(visual_lag > 0 ? weight_of_later(p.nonvisual_noise_omega(), p.visual_noise_omega) : 0.0),
         noise_theta(p.seen_noise_theta()),
         noise_omega(p.seen_noise_omega()),
         correlation(p.sensory_noise_time_constant > 0.0 ? std::exp(-p.dt / p.sensory_noise_time_constant) : 0.0),

@@ -57,6 +57,7 @@ class Target:
     height_m: float | None = None
     mass_kg: float | None = None
     ml_profile: SwayProfile | None = None  # the same reduction of the ML COP (COPy), what a two-axis model fits
+    surface: str = "Firm"  # the trials' surface: "Firm" or "Foam"
 
 
 @dataclass(frozen=True)

@@ -44,13 +44,14 @@ class PopulationTarget:
     values: dict[str, float]  # TWO_AXIS_MEASURES: the median over subjects of each subject's median
     subjects: tuple[int, ...]
     vision: str  # "Open" or "Closed"
+    surface: str  # "Firm" or "Foam"
     height_m: float  # the subjects' median standing height, m
     mass_kg: float  # and body mass, kg
 
 
-# The conditions a model can stand in: the table's foam-surface trials have no counterpart in the
-# model (no surface compliance, no degraded ankle proprioception), so they are not targets.
-MODELLED_SURFACES: tuple[str, ...] = ("Firm",)
+# The surfaces a model can stand on. Foam is modelled as its sensory effect only (env.on_foam adds
+# the foam_noise_* fields to the non-visual channel's noise); its compliance is not modelled.
+MODELLED_SURFACES: tuple[str, ...] = ("Firm", "Foam")
 
 
 def population_ranges(table, age_group: str = "Young", vision: str = "Open", surface: str = "Firm"):
@@ -88,8 +89,8 @@ def population_target(table, age_group: str = "Young", vision: str = "Open", sur
     """The table's group as a target: each two-axis measure's median across subjects (of each
     subject's median over their trials), and the subjects' median height and mass."""
     if surface not in MODELLED_SURFACES:
-        raise ValueError(f"population target on a {surface!r} surface: the model stands on a firm surface only "
-                         f"(surfaces it models: {list(MODELLED_SURFACES)})")
+        raise ValueError(f"population target on a {surface!r} surface: the model stands on "
+                         f"{' or '.join(MODELLED_SURFACES)} only")
     mask = table.select(age_group=age_group, vision=vision, surface=surface)
     subjects = np.unique(table.subject[mask])
     if subjects.size == 0:
@@ -99,7 +100,7 @@ def population_target(table, age_group: str = "Young", vision: str = "Open", sur
     height, mass = np.median([table.anthropometry(int(s)) for s in subjects], axis=0)
     name = f"{age_group.lower()} adults, eyes {vision.lower()}, {surface.lower()} surface (population table)"
     return PopulationTarget(name, {m: ranges[m].p50 for m in TWO_AXIS_MEASURES}, tuple(int(s) for s in subjects),
-                            vision, float(height), float(mass))
+                            vision, surface, float(height), float(mass))
 
 
 def per_subject_values(table, subjects, vision: str = "Open", surface: str = "Firm") -> dict[str, np.ndarray]:
@@ -126,7 +127,7 @@ def population_terms(per_run: list[dict[str, float]], target: PopulationTarget,
 
 
 def parse_population_target(spec: str, data_dir) -> PopulationTarget:
-    """'population:Young|Old[:Open|Closed[:Firm]]' (the fit's --target), from DATA/hbedb/BDSinfoCOP.txt."""
+    """'population:Young|Old[:Open|Closed[:Firm|Foam]]' (the fit's --target), from DATA/hbedb/BDSinfoCOP.txt."""
     import pathlib
 
     from .data import load_hbedb_metadata
@@ -134,6 +135,6 @@ def parse_population_target(spec: str, data_dir) -> PopulationTarget:
     kind, _, rest = spec.partition(":")
     parts = [p for p in rest.split(":") if p]
     if kind != "population" or not 1 <= len(parts) <= 3:
-        raise ValueError(f"--target {spec!r}: expected population:Young|Old[:Open|Closed[:Firm]]")
+        raise ValueError(f"--target {spec!r}: expected population:Young|Old[:Open|Closed[:Firm|Foam]]")
     table = load_hbedb_metadata(pathlib.Path(data_dir) / "hbedb" / "BDSinfoCOP.txt")
     return population_target(table, **dict(zip(("age_group", "vision", "surface"), parts)))

@@ -132,6 +132,13 @@ VISION_FREE = (
     FreeParameter("visual_noise_omega", 1e-6, 3e-2, True),
     FreeParameter("visual_extra_delay", 0.0, 0.2),  # vision's lag beyond the other channel's, s
 )
+# A fit with a foam-surface target adds the foam's sensory noise (env.on_foam), per axis; the
+# ranges reach from no effect to well beyond the lean a person can sense (about 0.1 deg).
+FOAM_FREE = (
+    FreeParameter("foam_noise_theta", 1e-5, 3e-2, True),
+    FreeParameter("foam_noise_omega", 1e-5, 0.3, True),
+)
+ML_FOAM_FREE = tuple(FreeParameter("ml_" + p.name, p.low, p.high, p.log) for p in FOAM_FREE)
 # A two-axis model (env.ml_axis) adds its ML axis: passive stiffness and damping, motor noise, slow
 # disturbance and the classical ML gains (sensory noise and delay are shared with the AP axis).
 ML_FREE = (
@@ -606,6 +613,16 @@ class JointConditions:
     quotients: dict[str, float]  # eyes open then closed of the same subjects: their median Romberg quotients
 
 
+def condition_env(vision: str, surface: str) -> dict:
+    """The env values that put the model in a condition: its eyes, and the foam's sensory noise."""
+    return {"eyes_closed": vision == "Closed", "on_foam": surface == "Foam"}
+
+
+def population_stand_in(p: PopulationTarget) -> dist.Target:
+    """A population group as the first target of a fit without recordings: its condition and body, no profile."""
+    return dist.Target(p.name, None, (), p.subjects, p.vision, p.height_m, p.mass_kg, surface=p.surface)
+
+
 def joint_conditions(target: dist.Target, targets: list[dist.Target], populations: list[PopulationTarget], *,
                      two_axis: bool, data_dir, romberg_weight: float = 1.0) -> JointConditions:
     """`target` (the first of `targets`, or a population's stand-in without recordings) and the rest,
@@ -614,13 +631,14 @@ def joint_conditions(target: dist.Target, targets: list[dist.Target], population
     labels = [_condition_label(t, targets) for t in targets]
     if len(set(labels)) < len(labels):
         raise ValueError(f"--target {[t.name for t in targets]}: the same target twice")
-    by_vision = {p.vision: p for p in populations}
-    main_population = by_vision.pop(target.vision, None)
+    by_condition = {(p.vision, p.surface): p for p in populations}
+    main_population = by_condition.pop((target.vision, target.surface), None)
     ml = (lambda t: t.ml_profile) if two_axis else (lambda t: None)  # a two-axis model fits both COPs
-    also = tuple(Condition(label, {"eyes_closed": t.vision == "Closed"}, t.profile, by_vision.pop(t.vision, None),
-                           ml(t)) for label, t in zip(labels[1:], targets[1:]))
-    also += tuple(Condition(f"population-{p.vision.lower()}", {"eyes_closed": p.vision == "Closed"}, None, p)
-                  for p in by_vision.values())
+    also = tuple(Condition(label, condition_env(t.vision, t.surface), t.profile,
+                           by_condition.pop((t.vision, t.surface), None), ml(t))
+                 for label, t in zip(labels[1:], targets[1:]))
+    also += tuple(Condition(f"population-{p.vision.lower()}" + ("-foam" if p.surface == "Foam" else ""),
+                            condition_env(p.vision, p.surface), None, p) for p in by_condition.values())
     quotients = {}
     if (len(targets) == 2 and [t.vision for t in targets] == ["Open", "Closed"] and romberg_weight > 0 and
             set(targets[0].subjects) == set(targets[1].subjects)):
@@ -734,7 +752,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="subject:N[:Open|Closed] or group:Young|Old[:Open|Closed] (required); repeat it for a "
                          "joint fit, e.g. eyes open and closed, whose summed distance is minimised with the same "
                          "parameters (the visual channel's noise added to the default free list). "
-                         "population:Young|Old[:Open|Closed] adds the population table's group (BDSinfoCOP.txt: "
+                         "population:Young|Old[:Open|Closed[:Firm|Foam]] adds the population table's group "
+                         "(BDSinfoCOP.txt; a foam group puts the model on foam and frees the foam's noise: "
                          "ellipse area, resultant velocity, mean frequency, the dataset's way) to a fit of recorded "
                          "trials: the base must be a two-axis model (whose free list has the ML axis, and which fits "
                          "the recordings' ML COP too), and the body is the population group's median")
@@ -804,8 +823,11 @@ def main(argv: list[str] | None = None) -> int:
     visions = {spec.split(":")[2] if spec.count(":") >= 2 else "Open" for spec in args.target or []}
     if len(profile_specs) > 1 or len(visions) > 1:
         defaults = defaults + VISION_FREE
-    if args.list_free and args.controller == "classical" and _two_axis_base(args.base, args.set):
-        defaults = defaults + ML_FREE
+    on_foam = any(spec.split(":")[3:4] == ["Foam"] for spec in args.target or [])
+    if on_foam:
+        defaults = defaults + FOAM_FREE
+    if args.list_free and _two_axis_base(args.base, args.set):
+        defaults = defaults + (ML_FREE if args.controller == "classical" else ()) + (ML_FOAM_FREE if on_foam else ())
     if args.list_free:
         for p in defaults:
             print(f"{p.name}={p.low:g}:{p.high:g}{':log' if p.log else ''}")
@@ -827,8 +849,9 @@ def main(argv: list[str] | None = None) -> int:
         base_path = str(context_run.path / "config.json") if context_run else (
             args.base or str(CONFIGS / "studies" / "delayed" / "delayed.json"))
         two_axis = context_run is None and _two_axis_base(base_path, args.set)
-        if two_axis and args.controller == "classical":
-            defaults = defaults + ML_FREE
+        if two_axis:
+            defaults = defaults + (ML_FREE if args.controller == "classical" else ()) + \
+                (ML_FOAM_FREE if on_foam else ())
         free = tuple(parse_free(s) for s in args.free) if args.free else defaults
         unknown_fix = [n for n in args.fix if n not in {p.name for p in free}]
         if unknown_fix:
@@ -865,21 +888,19 @@ def main(argv: list[str] | None = None) -> int:
             raise ValueError(f"--target {population_specs[0]}: the population table's measures are two-axis "
                              f"(ellipse area, resultant velocity); the base {base_path} has no ML axis (env.ml_axis: "
                              f"use a two-axis base such as configs/studies/two_axes/default_2d.json)")
-        if len({p.vision for p in populations}) < len(populations):
+        if len({(p.vision, p.surface) for p in populations}) < len(populations):
             raise ValueError(f"--target {population_specs}: the same population condition twice")
         if not np.isfinite(args.population_weight) or args.population_weight <= 0:
             raise ValueError(f"--population-weight must be a number > 0, got {args.population_weight}")
         # Without recorded trials the first population target is the fit's own condition (no profile).
-        target = targets[0] if targets else dist.Target(populations[0].name, None, (), populations[0].subjects,
-                                                        populations[0].vision, populations[0].height_m,
-                                                        populations[0].mass_kg)
+        target = targets[0] if targets else population_stand_in(populations[0])
         if two_axis and any(t.ml_profile is None for t in targets):
             raise ValueError(f"{next(t.name for t in targets if t.ml_profile is None)}: no ML COP to fit a two-axis "
                              f"model to (the ML column is constant); use a one-axis base")
         conditions = joint_conditions(target, targets, populations, two_axis=two_axis, data_dir=args.data,
                                       romberg_weight=args.romberg_weight)
         # Each target is fitted in its own condition: the model's eyes are closed for an eyes-closed one.
-        base.setdefault("env", {})["eyes_closed"] = target.vision == "Closed"
+        base.setdefault("env", {}).update(condition_env(target.vision, target.surface))
         own_body = (args.body or ("base" if context_run is not None else "target")) == "target"
         # The body of a fit with the population table is its group's: the larger sample.
         record = apply_body(base, populations[0] if populations else target) if own_body else {"source": "base config"}

@@ -74,13 +74,11 @@ def preset_problem(preset: str, targets: list[dist.Target], *, hold: dict[str, f
     two_axis = params_from_dict(base["env"]).axes == 2
     if populations and not two_axis:
         raise ValueError(f"preset {preset}: a population target needs a two-axis preset")
-    target = targets[0] if targets else dist.Target(populations[0].name, None, (), populations[0].subjects,
-                                                    populations[0].vision, populations[0].height_m,
-                                                    populations[0].mass_kg)
+    target = targets[0] if targets else fit.population_stand_in(populations[0])
     body_of = populations[0] if populations else target
     if body_of.height_m is not None and not {"mass", "length", "inertia"} <= set(load_preset(preset)):
         fit.apply_body(base, body_of)  # a preset fitted before bodies were the target's
-    base["env"]["eyes_closed"] = target.vision == "Closed"
+    base["env"].update(fit.condition_env(target.vision, target.surface))
     conditions = fit.joint_conditions(target, list(targets), populations, two_axis=two_axis, data_dir=data_dir,
                                       romberg_weight=romberg_weight)
     free = tuple(p for p in (free or fit.CLASSICAL_FREE) if p.name not in hold)
