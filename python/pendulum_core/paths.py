@@ -19,3 +19,12 @@ DATA = pathlib.Path(os.environ.get("PENDULUM_DATA", ROOT.parent / "shared" / "da
 def study_config(study: str, name: str) -> pathlib.Path:
     """configs/studies/STUDY/NAME: a study's own config or sweep file."""
     return CONFIGS / "studies" / study / name
+
+
+def display_path(path) -> str:
+    """PATH as a report names it: relative to the checkout where it lies inside it, else as given."""
+    p = pathlib.Path(path)
+    try:
+        return str(p.resolve().relative_to(ROOT))
+    except ValueError:
+        return str(path)

@@ -178,14 +178,19 @@ def test_vision_study_writes_the_quotient_table(shared_data, tmp_path, capsys):
     weight = pc.make_params(preset="young_adult_eyes_closed").eyes_closed_weight_omega
     assert study.main(data_args + ["--runs", "2", "--seconds", "20", "--out", str(out), "--sweeps", str(tmp_path),
                                    "--weight-scan", f"{weight!r},1", "--sets", "2", "--scan-runs", "2",
-                                   "--scan-seed-start", "300001"]) == 0
+                                   "--scan-seed-start", "300001", "--senses-runs", "3"]) == 0
     data = json.loads((out / "romberg.json").read_text())
+    assert list(data["conditions"]) == [study.condition_label(v, s) for v, s in study.CONDITIONS]
+    for c in data["conditions"].values():  # within is the model's median inside people's p5-p95
+        assert all(c["within"][m] == (c["people"][m][0] <= c["model"][m] <= c["people"][m][2]) for m in c["model"])
     assert set(data["model"]) == set(vision.ROMBERG_MEASURES)
     for m, q in data["model"].items():  # the quotient is the two conditions' values' ratio
         assert q == pytest.approx(data["model_values"]["closed"][m] / data["model_values"]["open"][m])
         assert data["within_iqr"][m] == (data["people"]["q25"][m] <= q <= data["people"]["q75"][m])
     report = (out / "report.md").read_text()
     assert "| AP F50 (Hz) |" in report and (out / "romberg.png").stat().st_size > 0
+    assert "## Four conditions: eyes and surface" in report and (out / "conditions.png").stat().st_size > 0
+    assert "| foam (86 subjects) |" in report  # the quotients over the subjects with both foam conditions
     # The scan's first set is the table's runs: at the preset's own weight it gives the same quotients.
     rows = {line.split(" | ")[0]: line.split(" | ")[1:] for line in report.splitlines() if line.startswith("| 1 |")
             or line.startswith(f"| {weight:g} |")}
@@ -225,3 +230,58 @@ def test_on_foam_closing_the_eyes_matters_more_than_on_firm_ground():
         firm = measured["Firm", True][m] / measured["Firm", False][m]
         on_foam = measured["Foam", True][m] / measured["Foam", False][m]
         assert on_foam > 1.2 * firm, (m, firm, on_foam)
+
+
+def test_the_senses_model_sways_like_young_adults_in_all_four_conditions(shared_data):
+    """The shipped two-axis senses model (configs/studies/vision/senses_2d.json, fitted to the
+    population table's four conditions on seeds 1-10), on 100 runs per condition that the fit never
+    used: its median ellipse area, resultant velocity and mean frequency lie within the young
+    adults' 5th-95th percentiles (of each subject's median over their trials) in every condition;
+    foam raises the area and the velocity in both eye conditions, and closing the eyes raises them
+    on both surfaces, as people's median quotients do (the size of the foam's quotients is not
+    reached: docs/results/vision.md)."""
+    from pendulum_core.analysis.data import load_hbedb_metadata
+    from pendulum_core.analysis import population
+    from pendulum_core.studies import vision as study
+
+    table = load_hbedb_metadata(shared_data / "hbedb" / "BDSinfoCOP.txt")
+    cfg = load_config(study_config("vision", "senses_2d.json"))
+    got = study.senses_comparisons(cfg, table, seeds=range(300001, 300101), seconds=60.0)
+    assert list(got) == [study.condition_label(v, s) for v, s in study.CONDITIONS]
+    for (vision_, surface), c in zip(study.CONDITIONS, got.values()):
+        subjects = np.unique(table.subject[table.select(age_group="Young", vision=vision_, surface=surface)])
+        people = population.per_subject_values(table, list(subjects), vision_, surface)
+        for r in c.rows:
+            p5, p95 = np.percentile(people[r.name][np.isfinite(people[r.name])], [5, 95])
+            assert r.reference.p5 == pytest.approx(p5) and r.reference.p95 == pytest.approx(p95)
+            assert p5 <= r.model_median <= p95, (vision_, surface, r.name, r.model_median, p5, p95)
+    model = {k: {r.name: r.model_median for r in c.rows} for k, c in got.items()}
+    for m in ("resultant_velocity_mm_s", "ellipse_area_mm2"):
+        for surface in ("Firm", "Foam"):
+            assert population.surface_quotients(table, "Young", surface).median[m] > 1
+            key = surface.lower()
+            assert model[f"eyes closed, {key}"][m] > model[f"eyes open, {key}"][m], (m, surface)
+        for eyes in ("open", "closed"):
+            assert model[f"eyes {eyes}, foam"][m] > 2 * model[f"eyes {eyes}, firm"][m], (m, eyes)
+
+
+def test_surface_quotients_are_each_subjects_closed_over_open_median_on_that_surface(shared_data):
+    """surface_quotients against a re-reading of BDSinfoCOP.txt with the csv module: per subject,
+    the median resultant velocity over their trials with the eyes closed over that with the eyes
+    open, on foam, over the young subjects with both (one has no eyes-closed foam trial)."""
+    import csv
+    from collections import defaultdict
+    from pendulum_core.analysis.data import load_hbedb_metadata
+    from pendulum_core.analysis import population
+
+    trials = defaultdict(list)
+    with open(shared_data / "hbedb" / "BDSinfoCOP.txt", newline="") as f:
+        for row in csv.DictReader(f, delimiter="\t"):
+            if row["AgeGroup"] == "Young" and row["Surface"] == "Foam" and row["COPvelo"] not in ("", "NaN", "nan"):
+                trials[row["Subject"], row["Vision"]].append(float(row["COPvelo"]))
+    both = sorted({s for s, v in trials if v == "Open"} & {s for s, v in trials if v == "Closed"})
+    q = np.array([np.median(trials[s, "Closed"]) / np.median(trials[s, "Open"]) for s in both])
+    got = population.surface_quotients(load_hbedb_metadata(shared_data / "hbedb" / "BDSinfoCOP.txt"), "Young", "Foam")
+    assert got.subjects == len(both) == 86
+    assert got.median["resultant_velocity_mm_s"] == pytest.approx(np.median(q), rel=1e-9)
+    assert got.q25["resultant_velocity_mm_s"] == pytest.approx(np.percentile(q, 25), rel=1e-9)

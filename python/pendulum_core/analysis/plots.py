@@ -392,3 +392,29 @@ def distance_profiles(profiles, intervals, supports, *, units: dict[str, str] | 
     if title:
         fig.suptitle(title)
     return fig
+
+
+def conditions_against_population(comparisons: dict) -> Figure:
+    """One panel per two-axis measure: for each condition (comparisons[label], population.
+    compare_population's), people's 5th-95th percentile as a bar with their median, and the
+    model's median over runs as a diamond, on a log axis."""
+    labels = list(comparisons)
+    rows = [comparisons[c].rows for c in labels]
+    fig = Figure(figsize=(3.0 * len(rows[0]) + 0.6, 3.4), layout="constrained")
+    axes = fig.subplots(1, len(rows[0]), squeeze=False)[0]
+    x = np.arange(len(labels))
+    for k, ax in enumerate(axes):
+        for i, r in enumerate(row[k] for row in rows):
+            ax.add_patch(Rectangle((i - 0.25, r.reference.p5), 0.5, r.reference.p95 - r.reference.p5, color=BAND,
+                                   alpha=0.8, lw=0, label="people, p5-p95" if i == 0 else None))
+            ax.hlines(r.reference.p50, i - 0.25, i + 0.25, color="k", lw=1.5, label="people, median" if i == 0 else None)
+            ax.plot([i], [r.model_median], "D", color=MODEL, ms=7, label="model" if i == 0 else None)
+        ax.set_xlim(-0.6, len(labels) - 0.4)
+        ax.set_xticks(x, labels, rotation=30, ha="right", fontsize=8)
+        ax.set_yscale("log")
+        ax.yaxis.set_major_formatter(ScalarFormatter())
+        ax.yaxis.set_minor_formatter(NullFormatter())
+        first = rows[0][k]
+        ax.set_title(f"{first.label} ({first.unit})", fontsize=9)
+    axes[-1].legend(fontsize=7, loc="best")
+    return fig

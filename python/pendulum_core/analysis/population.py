@@ -138,3 +138,35 @@ def parse_population_target(spec: str, data_dir) -> PopulationTarget:
         raise ValueError(f"--target {spec!r}: expected population:Young|Old[:Open|Closed[:Firm|Foam]]")
     table = load_hbedb_metadata(pathlib.Path(data_dir) / "hbedb" / "BDSinfoCOP.txt")
     return population_target(table, **dict(zip(("age_group", "vision", "surface"), parts)))
+
+
+@dataclass(frozen=True)
+class ConditionQuotients:
+    """People's eyes-closed/eyes-open quotients on one surface: each subject's closed median over
+    their open median, over the subjects with trials in both conditions."""
+
+    surface: str
+    subjects: int
+    per_subject: dict[str, np.ndarray]  # measure -> (subjects,), finite only
+    median: dict[str, float]
+    q25: dict[str, float]
+    q75: dict[str, float]
+
+
+def surface_quotients(table, age_group: str = "Young", surface: str = "Firm") -> ConditionQuotients:
+    """The eyes-closed/open quotients of the two-axis measures on `surface`, subject by subject."""
+    def subjects(vision):
+        return set(np.unique(table.subject[table.select(age_group=age_group, vision=vision, surface=surface)]))
+
+    both = sorted(subjects("Open") & subjects("Closed"))
+    if not both:
+        raise ValueError(f"{table.path}: no {age_group} subject with both eyes conditions on {surface}")
+    opened = per_subject_values(table, both, "Open", surface)
+    closed = per_subject_values(table, both, "Closed", surface)
+    per = {}
+    for m in TWO_AXIS_MEASURES:
+        q = closed[m] / opened[m]
+        per[m] = q[np.isfinite(q)]
+    return ConditionQuotients(surface, len(both), per, {m: float(np.median(q)) for m, q in per.items()},
+                              {m: float(np.percentile(q, 25)) for m, q in per.items()},
+                              {m: float(np.percentile(q, 75)) for m, q in per.items()})

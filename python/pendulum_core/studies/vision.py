@@ -11,12 +11,16 @@ it adds the learned controller: each training seed's eyes-closed policy against 
 eyes-open one.
 
 The table's runs (--runs from --seed-start, 1000 from 300001) are ones that no fit or scan used.
+With --senses CONFIG (default configs/studies/vision/senses_2d.json, the senses fitted to the
+population table's four conditions), it adds that two-axis model in each condition of eyes and
+surface against the table's young adults, and the eyes-closed/open quotients on each surface.
+
 --weight-scan W,W,... adds a scan of the eyes-closed weight (the presets' is fitted): the quotients with
 eyes_closed_weight_omega at each W, on --sets sets of --scan-runs runs from --scan-seed-start.
 
 Usage: python -m pendulum_core study vision [--config CONFIG] [--out runs/studies/vision]
        python -m pendulum_core study vision --weight-scan 1,0.9,0.82,0.7 --sets 10   (a scan around the fitted weight)
-Writes OUT/report.md, OUT/romberg.json, OUT/romberg.png (and OUT/romberg_learned.png)."""
+Writes OUT/report.md, OUT/romberg.json, OUT/romberg.png, OUT/conditions.png (and OUT/romberg_learned.png)."""
 
 from __future__ import annotations
 
@@ -28,14 +32,14 @@ import sys
 import numpy as np
 
 from ..analysis import distance as dist
-from ..analysis import plots, romberg
+from ..analysis import plots, population, romberg
 from ..analysis.reference import MEASURES
 from ..experiments import protocol
 from ..experiments.configs import load_config
 from ..experiments.runs import load_run, reference_controller
 from ..experiments.sweep import done_point_dirs
 from ..model.params import params_from_dict
-from ..paths import DATA, RUNS, study_config
+from ..paths import DATA, RUNS, display_path, study_config
 
 
 
@@ -98,6 +102,56 @@ def learned_profiles(sweep_dir: pathlib.Path, *, seeds, seconds: float) -> dict[
     return out
 
 
+CONDITIONS = (("Open", "Firm"), ("Closed", "Firm"), ("Open", "Foam"), ("Closed", "Foam"))
+
+
+def condition_label(vision: str, surface: str) -> str:
+    return f"eyes {vision.lower()}, {surface.lower()}"
+
+
+def senses_comparisons(cfg: dict, table, *, seeds, seconds: float) -> dict[str, population.TwoAxisComparison]:
+    """The two-axis model of `cfg` (its classical gains) in each of CONDITIONS, measured the
+    dataset's way, against the young group of the population table in the same condition."""
+    from ..experiments.fit import condition_env
+
+    out = {}
+    for vision, surface in CONDITIONS:
+        env = {**cfg["env"], **condition_env(vision, surface)}
+        params = params_from_dict(env)
+        runs = protocol.simulate_analysed(params, reference_controller({**cfg, "env": env}, params), seeds, seconds)
+        fell = [s for s, t in zip(seeds, runs) if t.terminated]
+        if fell:
+            raise SystemExit(f"error: the model fell, {condition_label(vision, surface)} (seeds {fell})")
+        out[condition_label(vision, surface)] = population.compare_population(
+            [protocol.two_axis_measures(t) for t in runs], table, age_group="Young", vision=vision, surface=surface)
+    return out
+
+
+def senses_lines(config: str, comparisons: dict[str, population.TwoAxisComparison], quotients, *, seeds) -> list[str]:
+    """The four conditions' table and the eyes-closed/open quotients on each surface."""
+    lines = ["## Four conditions: eyes and surface", "",
+             f"{config}: the two-axis model with the classical controller, {len(seeds)} runs per condition (seeds "
+             f"{seeds.start}-{seeds.stop - 1}), measured the dataset's way; people: the population table's young "
+             "adults, each subject's median over their trials (p5-p95, median in brackets).", "",
+             "| condition | " + " | ".join(f"{r.label} ({r.unit}): people | model"
+                                           for r in next(iter(comparisons.values())).rows) + " |",
+             "|---|" + "---|---|" * len(population.TWO_AXIS_MEASURES)]
+    for label, c in comparisons.items():
+        lines.append(f"| {label} | " + " | ".join(
+            f"{r.reference.p5:.3g}-{r.reference.p95:.3g} ({r.reference.p50:.3g}) | "
+            f"{r.model_median:.3g} ({'in' if r.within else 'out'})" for r in c.rows) + " |")
+    lines += ["", "Eyes closed / eyes open (people: median and IQR of each subject's quotient):", "",
+              "| surface | " + " | ".join(MEASURES[m][0] + ": people | model" for m in population.TWO_AXIS_MEASURES)
+              + " |", "|---|" + "---|---|" * len(population.TWO_AXIS_MEASURES)]
+    for surface, q in quotients.items():
+        model = {r.name: (comparisons[condition_label("Closed", surface)].rows[i].model_median / r.model_median)
+                 for i, r in enumerate(comparisons[condition_label("Open", surface)].rows)}
+        lines.append(f"| {surface.lower()} ({q.subjects} subjects) | " + " | ".join(
+            f"{q.median[m]:.2f} ({q.q25[m]:.2f}-{q.q75[m]:.2f}) | {model[m]:.2f}" for m in population.TWO_AXIS_MEASURES)
+            + " |")
+    return lines + ["", "![four conditions](conditions.png)", ""]
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m pendulum_core study vision", description=__doc__.splitlines()[0])
     ap.add_argument("--config", default=str(study_config("vision", "eyes_open.json")),
@@ -112,6 +166,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--sweeps", default=str(RUNS / "sweeps"),
                     help="where eyes_open_seeds/ and eyes_closed_seeds/ are (the learned controllers)")
     ap.add_argument("--seconds", type=float, default=60.0)
+    ap.add_argument("--senses", default=str(study_config("vision", "senses_2d.json")),
+                    help="a two-axis trainer config with foam's noise, run in the four conditions of eyes and "
+                         "surface against the population table ('' skips it)")
+    ap.add_argument("--senses-runs", type=int, default=300, help="two-axis runs per condition of --senses")
     ap.add_argument("--weight-scan", metavar="W,W,...",
                     help="also scan eyes_closed_weight_omega over these values, in (0, 1]")
     ap.add_argument("--sets", type=int, help="the scan's disjoint seed sets (default 10)")
@@ -129,9 +187,10 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f"--weight-scan {args.weight_scan!r}: expected numbers separated by commas")
     if any(not 0 < w <= 1 for w in scan):
         ap.error(f"--weight-scan {args.weight_scan!r}: each eyes_closed_weight_omega must be in (0, 1]")
-    if args.runs < 1 or sets < 1 or scan_runs < 1:
-        ap.error("--runs, --sets and --scan-runs must be at least 1")
+    if args.runs < 1 or sets < 1 or scan_runs < 1 or args.senses_runs < 1:
+        ap.error("--runs, --senses-runs, --sets and --scan-runs must be at least 1")
     cfg = load_config(args.config)
+    senses_cfg = load_config(args.senses) if args.senses else None  # a bad file fails before any run
     seeds = range(args.seed_start, args.seed_start + args.runs)
     print(f"[vision] {args.config}: {args.runs} runs of {args.seconds:g} s per condition", file=sys.stderr)
     profiles = {closed: model_profile(cfg, eyes_closed=closed, seeds=seeds, seconds=args.seconds)
@@ -141,6 +200,16 @@ def main(argv: list[str] | None = None) -> int:
     targets = {v: dist.group_target(args.data, vision=v) for v in ("Open", "Closed")}
     scanned = weight_scan(cfg, data, scan, sets=sets, runs=scan_runs, start=scan_start,
                           seconds=args.seconds) if scan else {}
+    senses = {}
+    if args.senses:
+        from ..analysis.data import load_hbedb_metadata
+
+        table = load_hbedb_metadata(pathlib.Path(args.data) / "hbedb" / "BDSinfoCOP.txt")
+        senses_seeds = range(args.seed_start, args.seed_start + args.senses_runs)
+        print(f"[vision] {args.senses}: {args.senses_runs} two-axis runs in each of {len(CONDITIONS)} conditions",
+              file=sys.stderr, flush=True)
+        senses = senses_comparisons(senses_cfg, table, seeds=senses_seeds, seconds=args.seconds)
+        surface_q = {s: population.surface_quotients(table, "Young", s) for s in ("Firm", "Foam")}
     learned = {v: learned_profiles(pathlib.Path(args.sweeps) / f"eyes_{v}_seeds", seeds=seeds, seconds=args.seconds)
                for v in ("open", "closed")}
 
@@ -163,6 +232,9 @@ def main(argv: list[str] | None = None) -> int:
     lines += ["", "![Romberg quotients](romberg.png)", ""]
     if scanned:
         lines += scan_lines(scanned, data, runs=scan_runs, start=scan_start)
+    if senses:
+        plots.conditions_against_population(senses).savefig(out / "conditions.png", dpi=120)
+        lines += senses_lines(display_path(args.senses), senses, surface_q, seeds=senses_seeds)
     pairs = {s: (learned["open"][s], learned["closed"][s]) for s in sorted(set(learned["open"]) & set(learned["closed"]))}
     learned_summary = {}
     if pairs:
@@ -192,6 +264,10 @@ def main(argv: list[str] | None = None) -> int:
                    "per_subject": {m: r.tolist() for m, r in data.ratios.items()}},
         "same_direction": comparison.same_direction, "within_iqr": comparison.within_iqr,
         "learned": learned_summary,
+        "conditions": {label: {"within": {r.name: r.within for r in c.rows},
+                               "model": {r.name: r.model_median for r in c.rows},
+                               "people": {r.name: [r.reference.p5, r.reference.p50, r.reference.p95] for r in c.rows}}
+                       for label, c in senses.items()} if senses else None,
         "weight_scan": {"runs": scan_runs, "seed_start": scan_start,
                         "quotients": {f"{w:g}": q for w, q in scanned.items()}} if scanned else None},
         indent=2) + "\n")
