@@ -114,7 +114,7 @@ def test_params_by_name_and_pickle():
     q = pickle.loads(pickle.dumps(p))
     assert q.filter_factor == 0.35 and q.observe_torque and q.observation_dim == 3
     d = pc.params_to_dict(q)
-    assert set(d) == set(pc.param_names()) and len(d) == 48  # 36 AP-model fields, 12 of the ML axis
+    assert set(d) == set(pc.param_names()) and len(d) == 53  # 39 AP-model fields, 14 of the ML axis
     assert pc.params_from_dict(d).filter_factor == 0.35
     env = pc.Environment(q)
     obs, *_ = env.step(0.0)
