@@ -826,8 +826,10 @@ def main(argv: list[str] | None = None) -> int:
     on_foam = any(spec.split(":")[3:4] == ["Foam"] for spec in args.target or [])
     if on_foam:
         defaults = defaults + FOAM_FREE
+    # A two-axis model's ML axis: its classical gains and passive terms, and on foam the ML foam noise.
+    ml_defaults = (ML_FREE if args.controller == "classical" else ()) + (ML_FOAM_FREE if on_foam else ())
     if args.list_free and _two_axis_base(args.base, args.set):
-        defaults = defaults + (ML_FREE if args.controller == "classical" else ()) + (ML_FOAM_FREE if on_foam else ())
+        defaults = defaults + ml_defaults
     if args.list_free:
         for p in defaults:
             print(f"{p.name}={p.low:g}:{p.high:g}{':log' if p.log else ''}")
@@ -850,8 +852,7 @@ def main(argv: list[str] | None = None) -> int:
             args.base or str(CONFIGS / "studies" / "delayed" / "delayed.json"))
         two_axis = context_run is None and _two_axis_base(base_path, args.set)
         if two_axis:
-            defaults = defaults + (ML_FREE if args.controller == "classical" else ()) + \
-                (ML_FOAM_FREE if on_foam else ())
+            defaults = defaults + ml_defaults
         free = tuple(parse_free(s) for s in args.free) if args.free else defaults
         unknown_fix = [n for n in args.fix if n not in {p.name for p in free}]
         if unknown_fix:
